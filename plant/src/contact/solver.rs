@@ -1,0 +1,286 @@
+//! Fixed-point iteration on prox functions, Gauss–Seidel over the laws (MBSim's
+//! `FixedPointSingle`, DESIGN.md §3.4 step 4), on the Delassus problem ξ = b + G Λ.
+
+use super::laws::{friction_fulfilled, normal_fulfilled, prox_friction, prox_normal, SetValuedLaw};
+
+/// Tolerances and iteration limits of the prox solver.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolverParameters {
+    /// gdTol: tolerance on relative velocities [m/s] (default `1e-10`).
+    pub velocity_tolerance: f64,
+    /// LaTol: tolerance on impulses [N s] (default `1e-10`).
+    pub impulse_tolerance: f64,
+    /// maxIter: iterations before a step is an error (default `10000`).
+    pub max_iterations: usize,
+    /// α in r = α/G_ii, 0 < α < 2 (default `1.0`).
+    pub r_factor: f64,
+    /// Iterations between reductions of r (×0.9) on rows that are not diagonally dominant
+    /// (default `50`).
+    pub r_decrease_interval: usize,
+    /// gd_limit: approach speed below which no restitution is applied [m/s] (default `1e-2`).
+    pub restitution_velocity_limit: f64,
+}
+
+impl Default for SolverParameters {
+    fn default() -> Self {
+        Self {
+            velocity_tolerance: 1e-10,
+            impulse_tolerance: 1e-10,
+            max_iterations: 10_000,
+            r_factor: 1.0,
+            r_decrease_interval: 50,
+            restitution_velocity_limit: 1e-2,
+        }
+    }
+}
+
+/// A law of the current problem and the index of its first row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActiveLaw {
+    /// The law.
+    pub law: SetValuedLaw,
+    /// Index of its first row in the problem.
+    pub first_row: usize,
+}
+
+/// The solver did not fulfil every law within `max_iterations`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NotConverged {
+    /// Index (into the active laws) of the first law still violated.
+    pub law: usize,
+    /// Iterations done.
+    pub iterations: usize,
+    /// Its relative velocity ξ [m/s] (first row).
+    pub velocity: f64,
+    /// Its impulse Λ [N s] (first row).
+    pub impulse: f64,
+}
+
+/// Buffers of one Delassus problem with `rows` rows: G (row-major), b, ġ before the step, Λ.
+#[derive(Debug, Clone, Default)]
+pub struct DelassusProblem {
+    /// Number of rows in use.
+    pub rows: usize,
+    /// Delassus matrix G = Wᵀ S⁻¹ W, row-major `rows × rows`.
+    pub delassus: Vec<f64>,
+    /// Free relative velocities b = Wᵀ u_free + w̃ [m/s].
+    pub free_velocity: Vec<f64>,
+    /// Relative velocities before the step, ġ⁻ = Wᵀ u_n + w̃ [m/s] (Newton's law).
+    pub velocity_before: Vec<f64>,
+    /// Impulses Λ [N s]: warm start in, solution out.
+    pub impulse: Vec<f64>,
+    r: Vec<f64>,
+    unsure: Vec<bool>,
+    restitution: Vec<f64>,
+}
+
+impl DelassusProblem {
+    /// Resizes for `rows` rows without shrinking the allocation.
+    pub fn reset(&mut self, rows: usize) {
+        self.rows = rows;
+        self.delassus.resize(rows * rows, 0.0);
+        for v in [
+            &mut self.free_velocity,
+            &mut self.velocity_before,
+            &mut self.impulse,
+            &mut self.r,
+            &mut self.restitution,
+        ] {
+            v.resize(rows, 0.0);
+        }
+        self.unsure.resize(rows, false);
+    }
+
+    /// ξ_i = b_i + Σ_j G_ij Λ_j, summed in j order.
+    #[inline]
+    fn xi(&self, i: usize) -> f64 {
+        let row = &self.delassus[i * self.rows..(i + 1) * self.rows];
+        let mut s = self.free_velocity[i];
+        for (g, l) in row.iter().zip(&self.impulse) {
+            s += g * l;
+        }
+        s
+    }
+
+    /// Solves for Λ; returns the number of iterations.
+    pub fn solve(
+        &mut self,
+        laws: &[ActiveLaw],
+        dt: f64,
+        p: &SolverParameters,
+    ) -> Result<usize, NotConverged> {
+        let m = self.rows;
+        for i in 0..m {
+            let row = &self.delassus[i * m..(i + 1) * m];
+            let diag = row[i];
+            let off: f64 = row
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != i)
+                .map(|(_, g)| g.abs())
+                .sum();
+            self.r[i] = p.r_factor / diag;
+            self.unsure[i] = diag <= off;
+        }
+        for law in laws {
+            let i = law.first_row;
+            self.restitution[i] = law
+                .law
+                .effective_restitution(self.velocity_before[i], p.restitution_velocity_limit);
+        }
+        for iteration in 1..=p.max_iterations {
+            for law in laws {
+                let i = law.first_row;
+                match law.law {
+                    SetValuedLaw::UnilateralFriction { mu, .. } => {
+                        let xi_n = self.xi(i) + self.restitution[i] * self.velocity_before[i];
+                        self.impulse[i] = prox_normal(self.impulse[i] - self.r[i] * xi_n);
+                        let xi_t = self.xi(i + 1);
+                        let limit = mu * self.impulse[i];
+                        self.impulse[i + 1] =
+                            prox_friction(self.impulse[i + 1] - self.r[i + 1] * xi_t, limit);
+                    }
+                    SetValuedLaw::Unilateral { .. } => {
+                        let xi_n = self.xi(i) + self.restitution[i] * self.velocity_before[i];
+                        self.impulse[i] = prox_normal(self.impulse[i] - self.r[i] * xi_n);
+                    }
+                    SetValuedLaw::BilateralFriction { force_limit } => {
+                        let xi_t = self.xi(i);
+                        self.impulse[i] =
+                            prox_friction(self.impulse[i] - self.r[i] * xi_t, force_limit * dt);
+                    }
+                }
+            }
+            match self.first_violated(laws, dt, p) {
+                None => return Ok(iteration),
+                Some(k) if iteration == p.max_iterations => {
+                    let i = laws[k].first_row;
+                    return Err(NotConverged {
+                        law: k,
+                        iterations: iteration,
+                        velocity: self.xi(i),
+                        impulse: self.impulse[i],
+                    });
+                }
+                Some(_) => {}
+            }
+            if iteration % p.r_decrease_interval == 0 {
+                for i in 0..m {
+                    if self.unsure[i] {
+                        self.r[i] *= 0.9;
+                    }
+                }
+            }
+        }
+        Ok(p.max_iterations)
+    }
+
+    fn first_violated(&self, laws: &[ActiveLaw], dt: f64, p: &SolverParameters) -> Option<usize> {
+        let (gd, la) = (p.velocity_tolerance, p.impulse_tolerance);
+        laws.iter().position(|law| {
+            let i = law.first_row;
+            match law.law {
+                SetValuedLaw::UnilateralFriction { mu, .. } => {
+                    let xi_n = self.xi(i) + self.restitution[i] * self.velocity_before[i];
+                    !normal_fulfilled(xi_n, self.impulse[i], gd, la)
+                        || !friction_fulfilled(
+                            self.xi(i + 1),
+                            self.impulse[i + 1],
+                            mu * self.impulse[i],
+                            gd,
+                            la,
+                        )
+                }
+                SetValuedLaw::Unilateral { .. } => {
+                    let xi_n = self.xi(i) + self.restitution[i] * self.velocity_before[i];
+                    !normal_fulfilled(xi_n, self.impulse[i], gd, la)
+                }
+                SetValuedLaw::BilateralFriction { force_limit } => {
+                    !friction_fulfilled(self.xi(i), self.impulse[i], force_limit * dt, gd, la)
+                }
+            }
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn problem(g: &[f64], b: &[f64]) -> DelassusProblem {
+        let mut p = DelassusProblem::default();
+        p.reset(b.len());
+        p.delassus.copy_from_slice(g);
+        p.free_velocity.copy_from_slice(b);
+        p
+    }
+
+    #[test]
+    fn sticking_contact_stops_both_velocities() {
+        // Approaching at 1 m/s, sliding at 0.1 m/s, μ large enough to stick.
+        let mut p = problem(&[2.0, 0.1, 0.1, 3.0], &[-1.0, 0.1]);
+        let law = SetValuedLaw::UnilateralFriction {
+            mu: 1.0,
+            restitution: 0.0,
+        };
+        p.solve(
+            &[ActiveLaw { law, first_row: 0 }],
+            1e-3,
+            &SolverParameters::default(),
+        )
+        .unwrap();
+        let xi_n = p.xi(0);
+        let xi_t = p.xi(1);
+        assert!(xi_n.abs() < 1e-10 && xi_t.abs() < 1e-10);
+        assert!(p.impulse[0] > 0.0 && p.impulse[1].abs() <= p.impulse[0]);
+    }
+
+    #[test]
+    fn sliding_contact_takes_the_coulomb_bound() {
+        let mut p = problem(&[1.0, 0.0, 0.0, 1.0], &[-1.0, 5.0]);
+        let law = SetValuedLaw::UnilateralFriction {
+            mu: 0.3,
+            restitution: 0.0,
+        };
+        p.solve(
+            &[ActiveLaw { law, first_row: 0 }],
+            1e-3,
+            &SolverParameters::default(),
+        )
+        .unwrap();
+        assert!((p.impulse[0] - 1.0).abs() < 1e-12);
+        assert!((p.impulse[1] + 0.3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn separating_contact_has_no_impulse() {
+        let mut p = problem(&[1.0], &[0.5]);
+        p.impulse[0] = 3.0;
+        let law = SetValuedLaw::Unilateral { restitution: 0.0 };
+        p.solve(
+            &[ActiveLaw { law, first_row: 0 }],
+            1e-3,
+            &SolverParameters::default(),
+        )
+        .unwrap();
+        assert_eq!(p.impulse[0], 0.0);
+    }
+
+    #[test]
+    fn a_non_converging_problem_is_an_error() {
+        let mut p = problem(&[1.0, 0.0, 0.0, 1.0], &[-1.0, 5.0]);
+        let law = SetValuedLaw::UnilateralFriction {
+            mu: 0.3,
+            restitution: 0.0,
+        };
+        let params = SolverParameters {
+            max_iterations: 1,
+            r_factor: 0.1,
+            ..Default::default()
+        };
+        let err = p
+            .solve(&[ActiveLaw { law, first_row: 0 }], 1e-3, &params)
+            .unwrap_err();
+        assert_eq!(err.iterations, 1);
+    }
+}

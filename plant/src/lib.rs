@@ -1,0 +1,8 @@
+//! The rubsim plant: an elastic rotor in an auxiliary-bearing ring, with rigid unilateral contact
+//! and Coulomb friction, integrated by Moreau–Jean time-stepping (DESIGN.md §3).
+
+pub mod contact;
+pub mod linalg;
+pub mod rotor;
+pub mod spin;
+pub mod timestepping;

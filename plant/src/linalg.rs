@@ -1,0 +1,96 @@
+//! Small dense linear-algebra helpers on top of nalgebra.
+
+use nalgebra::{DMatrix, DVector};
+
+/// Eigen-pairs of the symmetric definite pencil (K, M): K φ = ω² M φ.
+#[derive(Debug, Clone)]
+pub struct GeneralizedEigen {
+    /// Eigenvalues ω² [1/s²], ascending.
+    pub eigenvalues: Vec<f64>,
+    /// Mass-normalised eigenvectors (Φᵀ M Φ = I), one column per eigenvalue, same order.
+    pub vectors: DMatrix<f64>,
+}
+
+/// Solves K φ = λ M φ for symmetric K and symmetric positive definite M.
+///
+/// Returns `None` if M is not positive definite. Eigenvalues are sorted ascending; ties keep
+/// the solver's order, which is deterministic for a given input.
+pub fn generalized_symmetric_eigen(k: &DMatrix<f64>, m: &DMatrix<f64>) -> Option<GeneralizedEigen> {
+    let chol = m.clone().cholesky()?;
+    let l = chol.l();
+    // A = L⁻¹ K L⁻ᵀ, symmetric.
+    let linv_k = l.solve_lower_triangular(k)?;
+    let a = l.solve_lower_triangular(&linv_k.transpose())?;
+    let a = (&a + a.transpose()) * 0.5;
+    let eig = a.symmetric_eigen();
+    let mut order: Vec<usize> = (0..eig.eigenvalues.len()).collect();
+    order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
+    let n = k.nrows();
+    let mut y = DMatrix::zeros(n, n);
+    let mut eigenvalues = Vec::with_capacity(n);
+    for (col, &i) in order.iter().enumerate() {
+        y.set_column(col, &eig.eigenvectors.column(i));
+        eigenvalues.push(eig.eigenvalues[i]);
+    }
+    let vectors = l.transpose().solve_upper_triangular(&y)?;
+    Some(GeneralizedEigen {
+        eigenvalues,
+        vectors,
+    })
+}
+
+/// The sub-matrix of `a` with the given rows and columns, in the given order.
+pub fn select(a: &DMatrix<f64>, rows: &[usize], cols: &[usize]) -> DMatrix<f64> {
+    DMatrix::from_fn(rows.len(), cols.len(), |i, j| a[(rows[i], cols[j])])
+}
+
+/// Tᵀ A T.
+pub fn congruence(a: &DMatrix<f64>, t: &DMatrix<f64>) -> DMatrix<f64> {
+    t.transpose() * a * t
+}
+
+/// Block-diagonal matrix from square blocks.
+pub fn block_diagonal(blocks: &[&DMatrix<f64>]) -> DMatrix<f64> {
+    let n = blocks.iter().map(|b| b.nrows()).sum();
+    let mut out = DMatrix::zeros(n, n);
+    let mut at = 0;
+    for b in blocks {
+        out.view_mut((at, at), (b.nrows(), b.ncols())).copy_from(b);
+        at += b.nrows();
+    }
+    out
+}
+
+/// y ← y + A x, column by column: a fixed summation order that still vectorises without
+/// fast-math (each yᵢ is summed over j = 0, 1, … in order).
+#[inline]
+pub fn gemv_acc(y: &mut [f64], a: &DMatrix<f64>, x: &[f64]) {
+    let n = a.nrows();
+    debug_assert_eq!(y.len(), n);
+    debug_assert_eq!(x.len(), a.ncols());
+    let data = a.as_slice();
+    for (j, &xj) in x.iter().enumerate() {
+        if xj == 0.0 {
+            continue;
+        }
+        let col = &data[j * n..(j + 1) * n];
+        for (yi, &aij) in y.iter_mut().zip(col) {
+            *yi += aij * xj;
+        }
+    }
+}
+
+/// Relative asymmetry ‖A − Aᵀ‖∞ / ‖A‖∞ (0 for the zero matrix).
+pub fn asymmetry(a: &DMatrix<f64>) -> f64 {
+    let scale = a.abs().max();
+    if scale == 0.0 {
+        0.0
+    } else {
+        (a - a.transpose()).abs().max() / scale
+    }
+}
+
+/// A column vector from a slice.
+pub fn vector(x: &[f64]) -> DVector<f64> {
+    DVector::from_column_slice(x)
+}

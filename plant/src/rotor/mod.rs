@@ -1,0 +1,11 @@
+//! The finite-element rotor of DESIGN.md §3.1.
+
+pub mod complex;
+pub mod model;
+pub mod reduction;
+pub mod shaft;
+
+pub use complex::{ComplexRotor, DampedMode};
+pub use model::{dof, Bearing, Disc, RotorDamping, RotorDefinition, RotorError, RotorModel};
+pub use reduction::{ReducedRotor, Reduction};
+pub use shaft::ShaftSection;

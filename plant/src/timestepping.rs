@@ -1,0 +1,531 @@
+//! Moreau–Jean time-stepping of a linear mechanical system with set-valued links
+//! (DESIGN.md §3.4): midpoint active set, implicit linear forces (θ = ½), prox solver on the
+//! Delassus problem, drift projection.
+//!
+//! Between contacts the scheme is the implicit midpoint rule on
+//! M q̈ + (C + Ω G) q̇ + K q = f(t): A-stable, so the shaft's 59 kHz FE modes do not limit ΔtS.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::contact::{ActiveLaw, DelassusProblem, Link, LinkInput, SolverParameters, SparseRow};
+use crate::linalg::gemv_acc;
+use crate::spin::SpinSchedule;
+
+/// M q̈ + (C + Ω G) q̇ + K q = f: the linear part of the plant, all n × n.
+#[derive(Debug, Clone)]
+pub struct LinearSystem {
+    /// Mass matrix M (symmetric positive definite).
+    pub mass: DMatrix<f64>,
+    /// Damping C.
+    pub damping: DMatrix<f64>,
+    /// Gyroscopic matrix G per unit spin.
+    pub gyroscopic: DMatrix<f64>,
+    /// Stiffness K.
+    pub stiffness: DMatrix<f64>,
+}
+
+impl LinearSystem {
+    /// A system of n DOFs with the given diagonal mass and nothing else.
+    pub fn with_mass(mass: &[f64]) -> Self {
+        let n = mass.len();
+        Self {
+            mass: DMatrix::from_diagonal(&DVector::from_column_slice(mass)),
+            damping: DMatrix::zeros(n, n),
+            gyroscopic: DMatrix::zeros(n, n),
+            stiffness: DMatrix::zeros(n, n),
+        }
+    }
+
+    /// Number of DOFs.
+    pub fn dofs(&self) -> usize {
+        self.mass.nrows()
+    }
+
+    /// Mechanical energy ½ uᵀ M u + ½ qᵀ K q [J].
+    pub fn energy(&self, q: &[f64], u: &[f64]) -> f64 {
+        let (q, u) = (DVector::from_column_slice(q), DVector::from_column_slice(u));
+        0.5 * (u.dot(&(&self.mass * &u)) + q.dot(&(&self.stiffness * &q)))
+    }
+}
+
+/// A smooth external force f(t) as a combination of fixed generalised-force vectors.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Excitation {
+    /// A constant generalised force (e.g. gravity) [N].
+    Constant(DVector<f64>),
+    /// A force rotating with the shaft from `t_on`: F (cos(φ + β), sin(φ + β)) along the
+    /// generalised directions `x` and `y` (the sudden unbalance of the magnetic bearing).
+    Rotating {
+        /// Generalised direction of a unit x force.
+        x: DVector<f64>,
+        /// Generalised direction of a unit y force.
+        y: DVector<f64>,
+        /// F_u [N].
+        amplitude: f64,
+        /// β [rad].
+        phase: f64,
+        /// Onset t_on [s].
+        t_on: f64,
+    },
+}
+
+/// Parameters of the time-stepping scheme (rapier's `IntegrationParameters` shape).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimeSteppingParameters {
+    /// Plant step ΔtS [s] (default `1e-5`).
+    pub dt: f64,
+    /// g_tol: a unilateral law is active when its gap at the midpoint is ≤ this [m]
+    /// (default `1e-8`, MBSim's gTol).
+    pub gap_tolerance: f64,
+    /// Project positions back onto g_N ≥ 0 after each step (default `true`).
+    pub projection: bool,
+    /// Prox solver settings.
+    pub solver: SolverParameters,
+}
+
+impl Default for TimeSteppingParameters {
+    fn default() -> Self {
+        Self {
+            dt: 1e-5,
+            gap_tolerance: 1e-8,
+            projection: true,
+            solver: SolverParameters::default(),
+        }
+    }
+}
+
+/// Why the time-stepping stopped.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StepError {
+    #[error(
+        "contact solver did not converge at t = {time} s (step {step}) on link `{link}`: {iterations} iterations, \
+         relative velocity {velocity:.3e} m/s, impulse {impulse:.3e} N s"
+    )]
+    NotConverged {
+        time: f64,
+        step: u64,
+        link: String,
+        iterations: usize,
+        velocity: f64,
+        impulse: f64,
+    },
+    #[error("the iteration matrix S = M + ΔtD/2 + Δt²K/4 is singular at Ω = {omega} rad/s")]
+    SingularIteration { omega: f64 },
+    #[error("the mass matrix is not positive definite")]
+    MassNotDefinite,
+    #[error("the state is not finite at t = {time} s (step {step})")]
+    NotFinite { time: f64, step: u64 },
+}
+
+/// Solver effort so far (MBSim prints the same at the end of a run).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Statistics {
+    /// Steps taken.
+    pub steps: u64,
+    /// Steps with at least one active law.
+    pub steps_with_laws: u64,
+    /// Prox iterations summed over those steps.
+    pub iterations: u64,
+    /// Largest number of prox iterations in one step.
+    pub max_iterations: usize,
+    /// Steps after which positions were projected.
+    pub projections: u64,
+}
+
+/// Operators that depend on Ω and Δt, rebuilt when the spin changes.
+#[derive(Debug, Clone)]
+struct Operators {
+    omega: f64,
+    /// S⁻¹, S = M + ½Δt(C + ΩG) + ¼Δt² K.
+    s_inv: DMatrix<f64>,
+    /// −Δt S⁻¹ [K | C + ΩG]: u_free = u_n + P [q_M; u_n] + Δt S⁻¹ f.
+    free_map: DMatrix<f64>,
+    /// Δt S⁻¹ b for each excitation vector, in excitation order (x then y for rotating ones).
+    input_response: Vec<DVector<f64>>,
+}
+
+/// Per-link results of the last step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LinkImpulse {
+    /// Whether the law was active in the step.
+    pub active: bool,
+    /// Impulses Λ of its rows [N s] (normal, tangent).
+    pub impulse: [f64; 2],
+}
+
+/// The Moreau–Jean integrator with its state.
+#[derive(Debug)]
+pub struct MoreauJean {
+    params: TimeSteppingParameters,
+    system: LinearSystem,
+    excitations: Vec<Excitation>,
+    links: Vec<Box<dyn Link>>,
+    spin: SpinSchedule,
+    ops: Operators,
+    mass_inv: DMatrix<f64>,
+    q: Vec<f64>,
+    u: Vec<f64>,
+    t0: f64,
+    step: u64,
+    stats: Statistics,
+    // Scratch, sized once.
+    qu: Vec<f64>,
+    u_free: Vec<f64>,
+    results: Vec<LinkImpulse>,
+    active_links: Vec<usize>,
+    laws: Vec<ActiveLaw>,
+    rows: Vec<SparseRow>,
+    rheonomic: Vec<f64>,
+    s_inv_w: Vec<f64>,
+    problem: DelassusProblem,
+}
+
+impl MoreauJean {
+    /// An integrator at rest at t0 = 0.
+    pub fn new(
+        params: TimeSteppingParameters,
+        system: LinearSystem,
+        excitations: Vec<Excitation>,
+        links: Vec<Box<dyn Link>>,
+        spin: SpinSchedule,
+    ) -> Result<Self, StepError> {
+        let n = system.dofs();
+        let mass_inv = system
+            .mass
+            .clone()
+            .cholesky()
+            .ok_or(StepError::MassNotDefinite)?
+            .inverse();
+        let omega = spin.omega(0.5 * params.dt);
+        let ops = build_operators(&system, &excitations, params.dt, omega)?;
+        let max_rows = 2 * links.len();
+        let mut problem = DelassusProblem::default();
+        problem.reset(max_rows);
+        Ok(Self {
+            params,
+            excitations,
+            spin,
+            ops,
+            mass_inv,
+            q: vec![0.0; n],
+            u: vec![0.0; n],
+            t0: 0.0,
+            step: 0,
+            stats: Statistics::default(),
+            qu: vec![0.0; 2 * n],
+            u_free: vec![0.0; n],
+            results: vec![LinkImpulse::default(); links.len()],
+            active_links: Vec::with_capacity(links.len()),
+            laws: Vec::with_capacity(links.len()),
+            rows: Vec::with_capacity(max_rows),
+            rheonomic: Vec::with_capacity(max_rows),
+            s_inv_w: vec![0.0; max_rows * n],
+            problem,
+            links,
+            system,
+        })
+    }
+
+    /// Sets the state (q, u) at time `t`; the step counter restarts at 0 from there.
+    pub fn set_state(&mut self, t: f64, q: &[f64], u: &[f64]) {
+        self.q.copy_from_slice(q);
+        self.u.copy_from_slice(u);
+        self.t0 = t;
+        self.step = 0;
+    }
+
+    /// Current time t_n = t0 + n·Δt [s] (never accumulated).
+    pub fn time(&self) -> f64 {
+        self.t0 + self.step as f64 * self.params.dt
+    }
+
+    /// Steps taken since the last `set_state`.
+    pub fn step_index(&self) -> u64 {
+        self.step
+    }
+
+    /// Generalised positions q.
+    pub fn q(&self) -> &[f64] {
+        &self.q
+    }
+
+    /// Generalised velocities u.
+    pub fn u(&self) -> &[f64] {
+        &self.u
+    }
+
+    /// The linear system.
+    pub fn system(&self) -> &LinearSystem {
+        &self.system
+    }
+
+    /// The spin schedule.
+    pub fn spin(&self) -> &SpinSchedule {
+        &self.spin
+    }
+
+    /// The links, in the order of [`Self::link_impulses`].
+    pub fn links(&self) -> &[Box<dyn Link>] {
+        &self.links
+    }
+
+    /// Per-link impulses of the last step.
+    pub fn link_impulses(&self) -> &[LinkImpulse] {
+        &self.results
+    }
+
+    /// Solver statistics.
+    pub fn statistics(&self) -> Statistics {
+        self.stats
+    }
+
+    /// The parameters.
+    pub fn parameters(&self) -> &TimeSteppingParameters {
+        &self.params
+    }
+
+    /// One step of ΔtS from t_n to t_{n+1}.
+    pub fn step(&mut self) -> Result<(), StepError> {
+        let dt = self.params.dt;
+        let n = self.q.len();
+        let t_n = self.time();
+        let t_m = t_n + 0.5 * dt;
+        let omega = self.spin.omega(t_m);
+        if omega != self.ops.omega {
+            self.ops = build_operators(&self.system, &self.excitations, dt, omega)?;
+        }
+        // 1. Midpoint positions.
+        for i in 0..n {
+            self.qu[i] = self.q[i] + 0.5 * dt * self.u[i];
+            self.qu[n + i] = self.u[i];
+        }
+        // 2. Free velocities with the linear forces implicit.
+        self.u_free.copy_from_slice(&self.u);
+        gemv_acc(&mut self.u_free, &self.ops.free_map, &self.qu);
+        let phi = self.spin.angle(t_m);
+        let mut k = 0;
+        for e in &self.excitations {
+            match e {
+                Excitation::Constant(_) => {
+                    axpy(&mut self.u_free, 1.0, &self.ops.input_response[k]);
+                    k += 1;
+                }
+                Excitation::Rotating {
+                    amplitude,
+                    phase,
+                    t_on,
+                    ..
+                } => {
+                    if t_m >= *t_on {
+                        let (s, c) = (phi + phase).sin_cos();
+                        axpy(&mut self.u_free, amplitude * c, &self.ops.input_response[k]);
+                        axpy(
+                            &mut self.u_free,
+                            amplitude * s,
+                            &self.ops.input_response[k + 1],
+                        );
+                    }
+                    k += 2;
+                }
+            }
+        }
+        // 3.–4. Active set at the midpoint, Delassus problem, prox solver.
+        self.solve_laws(omega, t_n)?;
+        // 5. New velocities and positions.
+        self.u.copy_from_slice(&self.u_free);
+        for r in 0..self.rows.len() {
+            let lambda = self.problem.impulse[r];
+            if lambda != 0.0 {
+                axpy_slice(&mut self.u, lambda, &self.s_inv_w[r * n..(r + 1) * n]);
+            }
+        }
+        for i in 0..n {
+            self.q[i] = self.qu[i] + 0.5 * dt * self.u[i];
+        }
+        // 6. Drift projection onto g_N ≥ 0.
+        if self.params.projection {
+            self.project(omega);
+        }
+        self.step += 1;
+        self.stats.steps += 1;
+        if !self.q.iter().chain(&self.u).all(|x| x.is_finite()) {
+            return Err(StepError::NotFinite {
+                time: self.time(),
+                step: self.step,
+            });
+        }
+        Ok(())
+    }
+
+    fn solve_laws(&mut self, omega: f64, t_n: f64) -> Result<(), StepError> {
+        let n = self.q.len();
+        self.active_links.clear();
+        self.laws.clear();
+        self.rows.clear();
+        self.rheonomic.clear();
+        let input = LinkInput {
+            q: &self.qu[..n],
+            spin: omega,
+        };
+        for (index, link) in self.links.iter().enumerate() {
+            let c = link.constraint(&input);
+            let closed = c.gap.is_none_or(|g| g <= self.params.gap_tolerance);
+            if !closed {
+                self.results[index] = LinkImpulse::default();
+                continue;
+            }
+            let first_row = self.rows.len();
+            for r in 0..c.law.rows() {
+                self.rows.push(c.rows[r]);
+                self.rheonomic.push(c.rheonomic[r]);
+            }
+            self.active_links.push(index);
+            self.laws.push(ActiveLaw {
+                law: c.law,
+                first_row,
+            });
+        }
+        let m = self.rows.len();
+        if m == 0 {
+            return Ok(());
+        }
+        self.stats.steps_with_laws += 1;
+        self.problem.reset(m);
+        // S⁻¹ w for each row, then G and b.
+        for (r, row) in self.rows.iter().enumerate() {
+            let out = &mut self.s_inv_w[r * n..(r + 1) * n];
+            out.fill(0.0);
+            for (d, c) in row.entries() {
+                axpy_slice(out, c, &self.ops.s_inv.as_slice()[d * n..(d + 1) * n]);
+            }
+        }
+        for (i, row) in self.rows.iter().enumerate() {
+            for j in 0..m {
+                self.problem.delassus[i * m + j] = row.dot(&self.s_inv_w[j * n..(j + 1) * n]);
+            }
+            let w_tilde = self.rheonomic[i];
+            self.problem.free_velocity[i] = row.dot(&self.u_free) + w_tilde;
+            self.problem.velocity_before[i] = row.dot(&self.u) + w_tilde;
+        }
+        // Warm start from each link's impulses of its last active step.
+        for (&index, law) in self.active_links.iter().zip(&self.laws) {
+            for r in 0..law.law.rows() {
+                self.problem.impulse[law.first_row + r] = self.results[index].impulse[r];
+            }
+        }
+        let solved = self
+            .problem
+            .solve(&self.laws, self.params.dt, &self.params.solver);
+        match solved {
+            Ok(iterations) => {
+                self.stats.iterations += iterations as u64;
+                self.stats.max_iterations = self.stats.max_iterations.max(iterations);
+            }
+            Err(e) => {
+                return Err(StepError::NotConverged {
+                    time: t_n,
+                    step: self.step,
+                    link: self.links[self.active_links[e.law]].name().to_string(),
+                    iterations: e.iterations,
+                    velocity: e.velocity,
+                    impulse: e.impulse,
+                })
+            }
+        }
+        for (&index, law) in self.active_links.iter().zip(&self.laws) {
+            let mut impulse = [0.0; 2];
+            for (r, value) in impulse.iter_mut().enumerate().take(law.law.rows()) {
+                *value = self.problem.impulse[law.first_row + r];
+            }
+            self.results[index] = LinkImpulse {
+                active: true,
+                impulse,
+            };
+        }
+        Ok(())
+    }
+
+    /// Mass-weighted projection of every penetrated unilateral link: Δq = −g M⁻¹w / (wᵀM⁻¹w).
+    fn project(&mut self, omega: f64) {
+        let n = self.q.len();
+        let mut projected = false;
+        for _sweep in 0..3 {
+            let mut any = false;
+            for link in &self.links {
+                let c = link.constraint(&LinkInput {
+                    q: &self.q,
+                    spin: omega,
+                });
+                let Some(gap) = c.gap.filter(|&g| g < 0.0) else {
+                    continue;
+                };
+                let w = c.rows[0];
+                // M⁻¹ w into u_free (free again after step 5).
+                self.u_free.fill(0.0);
+                for (d, coeff) in w.entries() {
+                    axpy_slice(
+                        &mut self.u_free,
+                        coeff,
+                        &self.mass_inv.as_slice()[d * n..(d + 1) * n],
+                    );
+                }
+                let weight = w.dot(&self.u_free);
+                axpy_slice(&mut self.q, -gap / weight, &self.u_free);
+                any = true;
+            }
+            if !any {
+                break;
+            }
+            projected = true;
+        }
+        if projected {
+            self.stats.projections += 1;
+        }
+    }
+}
+
+fn axpy(y: &mut [f64], a: f64, x: &DVector<f64>) {
+    axpy_slice(y, a, x.as_slice());
+}
+
+#[inline]
+fn axpy_slice(y: &mut [f64], a: f64, x: &[f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += a * xi;
+    }
+}
+
+fn build_operators(
+    system: &LinearSystem,
+    excitations: &[Excitation],
+    dt: f64,
+    omega: f64,
+) -> Result<Operators, StepError> {
+    let n = system.dofs();
+    let d = &system.damping + &system.gyroscopic * omega;
+    let s = &system.mass + &d * (0.5 * dt) + &system.stiffness * (0.25 * dt * dt);
+    let s_inv = s
+        .lu()
+        .try_inverse()
+        .ok_or(StepError::SingularIteration { omega })?;
+    let mut kd = DMatrix::zeros(n, 2 * n);
+    kd.view_mut((0, 0), (n, n)).copy_from(&system.stiffness);
+    kd.view_mut((0, n), (n, n)).copy_from(&d);
+    let free_map = &s_inv * kd * (-dt);
+    let mut input_response = Vec::new();
+    for e in excitations {
+        match e {
+            Excitation::Constant(b) => input_response.push(&s_inv * b * dt),
+            Excitation::Rotating { x, y, .. } => {
+                input_response.push(&s_inv * x * dt);
+                input_response.push(&s_inv * y * dt);
+            }
+        }
+    }
+    Ok(Operators {
+        omega,
+        s_inv,
+        free_map,
+        input_response,
+    })
+}
