@@ -3,6 +3,10 @@
 
 pub mod contact;
 pub mod linalg;
+pub mod metrics;
+pub mod rig;
 pub mod rotor;
+pub mod run;
+pub mod scenario;
 pub mod spin;
 pub mod timestepping;

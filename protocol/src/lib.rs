@@ -1,1 +1,45 @@
-//! placeholder
+//! Messages shared by the rubsim plant and controller.
+//!
+//! The plant publishes one [`SensorFrame`] per controller period, at the sync point t_k = k·ΔtC
+//! (DESIGN.md §5). It holds only what the rig measures: the ring position, the rotor position in
+//! the auxiliary bearing and the shaft encoder. All fields SI; the layout is `#[repr(C)]` so a
+//! controller in another language can read it.
+
+/// What the rig's sensors read at t_k.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C)]
+pub struct SensorFrame {
+    /// Controller period index k.
+    pub k: u64,
+    /// Sync time t_k = k·ΔtC [s].
+    pub t: f64,
+    /// Rotor centre x in the auxiliary-bearing plane, r_r [m].
+    pub rotor_x: f64,
+    /// Rotor centre y [m].
+    pub rotor_y: f64,
+    /// Ring centre x, r_a [m].
+    pub ring_x: f64,
+    /// Ring centre y [m].
+    pub ring_y: f64,
+    /// Shaft encoder angle φ = ∫Ω dt [rad], not wrapped.
+    pub encoder_angle: f64,
+}
+
+impl SensorFrame {
+    /// Rotor centre relative to ring centre, r_N = r_r − r_a [m].
+    pub fn relative_position(&self) -> (f64, f64) {
+        (self.rotor_x - self.ring_x, self.rotor_y - self.ring_y)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn layout_is_seven_packed_eight_byte_fields() {
+        assert_eq!(std::mem::size_of::<SensorFrame>(), 56);
+        assert_eq!(std::mem::align_of::<SensorFrame>(), 8);
+        assert_eq!(std::mem::offset_of!(SensorFrame, encoder_angle), 48);
+    }
+}

@@ -1,0 +1,150 @@
+//! `rubsim`: run the rub experiments, check scenarios, list the rotor's modes.
+//!
+//! Exit codes: 0 success, 1 a run or I/O failed, 2 bad input (scenario, `--set`, arguments).
+
+mod modes;
+mod output;
+mod run;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use plant::scenario::{Scenario, ScenarioError};
+
+/// Co-simulation of a rotor rubbing in an active auxiliary bearing.
+#[derive(Debug, Parser)]
+#[command(name = "rubsim", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// Options shared by every command that reads a scenario.
+#[derive(Debug, clap::Args)]
+struct ScenarioArgs {
+    /// Scenario file (TOML, SI units).
+    scenario: PathBuf,
+    /// Override a value: dotted key and TOML value, e.g. `--set ring.clearance=1e-3`. Repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
+}
+
+impl ScenarioArgs {
+    fn load(&self) -> Result<Scenario, ScenarioError> {
+        Scenario::load(&self.scenario, &self.overrides)
+    }
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Simulate a scenario and write DIR/summary.json and DIR/timeseries.csv.
+    Run {
+        #[command(flatten)]
+        scenario: ScenarioArgs,
+        /// Output directory (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Validate a scenario without running it.
+    Check {
+        #[command(flatten)]
+        scenario: ScenarioArgs,
+        /// Print the fully resolved scenario (defaults filled in) as TOML.
+        #[arg(long)]
+        print: bool,
+    },
+    /// Damped natural frequencies with whirl direction, aux node free and pinned.
+    Modes {
+        #[command(flatten)]
+        scenario: ScenarioArgs,
+        /// Speeds [rpm], comma-separated (default: 0 and the scenario's speed).
+        #[arg(long, value_delimiter = ',')]
+        speeds: Vec<f64>,
+        /// Highest frequency listed [Hz].
+        #[arg(long, default_value_t = 1000.0)]
+        max_hz: f64,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// A failure with its exit code.
+#[derive(Debug, thiserror::Error)]
+enum Failure {
+    #[error("{0}")]
+    Input(String),
+    #[error(transparent)]
+    Run(#[from] anyhow::Error),
+}
+
+impl From<ScenarioError> for Failure {
+    fn from(e: ScenarioError) -> Self {
+        Failure::Input(e.to_string())
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match dispatch(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Input(message)) => {
+            eprintln!("error: {message}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Run(e)) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn dispatch(command: Command) -> Result<(), Failure> {
+    match command {
+        Command::Run { scenario, out } => {
+            let s = scenario.load()?;
+            run::run(&s, &scenario.scenario, &out)?;
+        }
+        Command::Check { scenario, print } => {
+            let s = scenario.load()?;
+            if print {
+                print!("{}", s.to_toml());
+            } else {
+                println!(
+                    "ok: `{}` ({:?}), {} controller periods of {} s, {} plant steps each",
+                    s.name,
+                    s.mode,
+                    s.periods(),
+                    s.timing.dt_controller,
+                    s.steps_per_period()
+                );
+            }
+        }
+        Command::Modes {
+            scenario,
+            speeds,
+            max_hz,
+            json,
+        } => {
+            let s = scenario.load()?;
+            if !(max_hz.is_finite() && max_hz > 0.0) {
+                return Err(Failure::Input(format!(
+                    "--max-hz = {max_hz}: must be a finite number > 0"
+                )));
+            }
+            if let Some(bad) = speeds.iter().find(|v| !v.is_finite()) {
+                return Err(Failure::Input(format!(
+                    "--speeds contains {bad}: speeds must be finite rpm"
+                )));
+            }
+            let speeds = if speeds.is_empty() {
+                vec![0.0, s.spin.speed_rpm]
+            } else {
+                speeds
+            };
+            modes::print(&s, &speeds, max_hz, json)?;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,56 @@
+//! The run's files: `timeseries.csv` written row by row, `summary.json` at the end.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+use plant::run::Sample;
+
+/// Column header of `timeseries.csv`, units in the names. Row k: state at t_k, force over
+/// [t_k, t_k + ΔtC].
+pub const CSV_HEADER: &str = "t_s,rotor_x_m,rotor_y_m,ring_x_m,ring_y_m,shaft_max_deflection_m,contact_force_n,encoder_angle_rad,contact_iterations";
+
+/// Writes samples as CSV rows; floats in shortest round-trip form, so two identical runs give
+/// identical files.
+pub struct TimeseriesWriter {
+    out: BufWriter<File>,
+}
+
+impl TimeseriesWriter {
+    /// Creates the file and writes the header.
+    pub fn create(path: &Path) -> std::io::Result<Self> {
+        let mut out = BufWriter::new(File::create(path)?);
+        writeln!(out, "{CSV_HEADER}")?;
+        Ok(Self { out })
+    }
+
+    /// Appends one row.
+    pub fn write(&mut self, s: &Sample) -> std::io::Result<()> {
+        let f = &s.frame;
+        writeln!(
+            self.out,
+            "{},{},{},{},{},{},{},{},{}",
+            f.t,
+            f.rotor_x,
+            f.rotor_y,
+            f.ring_x,
+            f.ring_y,
+            s.shaft_deflection,
+            s.contact_force,
+            f.encoder_angle,
+            s.contact_iterations
+        )
+    }
+
+    /// Flushes what was written.
+    pub fn finish(mut self) -> std::io::Result<()> {
+        self.out.flush()
+    }
+}
+
+/// Writes pretty JSON.
+pub fn write_json(path: &Path, value: &impl serde::Serialize) -> anyhow::Result<()> {
+    let text = serde_json::to_string_pretty(value)?;
+    std::fs::write(path, text + "\n")?;
+    Ok(())
+}

@@ -1,0 +1,488 @@
+//! Scenario files: TOML, SI units, one section per part of the model. Every field has a
+//! default (the reference rig of RIG.md) so `--print` can show the fully resolved scenario.
+//!
+//! Loading goes file → TOML table → `--set` overrides → typed structs (unknown keys and wrong
+//! types rejected with the dotted key) → physical validation (key, value and rule).
+
+mod overrides;
+mod validate;
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+pub use overrides::apply_override;
+
+/// Why a scenario was rejected. Every variant is a user error (exit code 2).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("cannot read scenario `{path}`: {message}")]
+    Io { path: String, message: String },
+    #[error("scenario `{path}` is not valid TOML: {message}")]
+    Syntax { path: String, message: String },
+    #[error("`{key}`: {message}")]
+    Field { key: String, message: String },
+    #[error("`{key}` = {value}: {rule}")]
+    Invalid {
+        key: String,
+        value: String,
+        rule: String,
+    },
+    #[error("--set `{argument}`: {rule}")]
+    Override { argument: String, rule: String },
+}
+
+/// Which ring the experiment runs with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mode {
+    /// The ring is held fixed and concentric by its stiff mount.
+    Passive,
+}
+
+/// A complete scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scenario {
+    /// Name reported in the summary.
+    pub name: String,
+    /// Passive (ring fixed) or active (ring controlled).
+    pub mode: Mode,
+    /// The elastic shaft.
+    pub shaft: Shaft,
+    /// Rotor structural damping.
+    pub damping: Damping,
+    /// Rigid discs.
+    pub discs: Vec<DiscSpec>,
+    /// Ball bearings.
+    pub bearings: Vec<BearingSpec>,
+    /// Drive speed.
+    pub spin: Spin,
+    /// The sudden unbalance.
+    pub unbalance: Unbalance,
+    /// The auxiliary-bearing ring and its mount.
+    pub ring: Ring,
+    /// Rotor–ring contact laws.
+    pub contact: Contact,
+    /// Steps and duration.
+    pub timing: Timing,
+    /// Prox solver and time-stepping settings.
+    pub solver: Solver,
+    /// Model reduction of the rotor.
+    pub reduction: ReductionSpec,
+    /// Windows and thresholds of the reported metrics.
+    pub metrics: Metrics,
+}
+
+/// The shaft (RIG.md "Rotor").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Shaft {
+    /// Young's modulus E [Pa] (default 211e9).
+    pub youngs_modulus: f64,
+    /// Density ρ [kg/m³] (default 7810).
+    pub density: f64,
+    /// Diameter d [m] (default 0.012).
+    pub diameter: f64,
+    /// Length L [m] along z from 0 (default 0.8).
+    pub length: f64,
+    /// Number of equal Euler–Bernoulli elements (default 16).
+    pub elements: usize,
+    /// Include shaft rotary inertia (default false).
+    pub rotary_inertia: bool,
+    /// Include shaft gyroscopics (default false).
+    pub gyroscopics: bool,
+}
+
+/// Kind of structural damping.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DampingKind {
+    /// ζ on every undamped mode.
+    Modal,
+    /// C = αM + βK.
+    Rayleigh,
+}
+
+/// Rotor structural damping (added to the bearings' dampers).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Damping {
+    /// "modal" or "rayleigh" (default modal).
+    pub kind: DampingKind,
+    /// Modal damping ratio ζ [-] (default 0.01).
+    pub ratio: f64,
+    /// Rayleigh mass factor α [1/s] (default 0).
+    pub alpha: f64,
+    /// Rayleigh stiffness factor β [s] (default 0).
+    pub beta: f64,
+}
+
+/// A rigid disc given by its geometry; the shaft's volume inside it is subtracted (RIG.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DiscSpec {
+    /// Name ("mb", "big", "aux").
+    pub name: String,
+    /// Axial position z [m]; must be a node.
+    pub z: f64,
+    /// Outer diameter [m].
+    pub outer_diameter: f64,
+    /// Axial width [m].
+    pub width: f64,
+    /// Density [kg/m³] (default: the shaft's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub density: Option<f64>,
+}
+
+/// A ball bearing as isotropic spring–damper.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BearingSpec {
+    /// Axial position z [m]; must be a node.
+    pub z: f64,
+    /// Stiffness k_b [N/m].
+    pub stiffness: f64,
+    /// Damping c_b [N s/m].
+    pub damping: f64,
+}
+
+/// The prescribed drive speed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Spin {
+    /// Constant speed [rpm], counter-clockwise about +z (default 500). Ignored with a profile.
+    pub speed_rpm: f64,
+    /// Optional speed profile: [t [s], speed [rpm]] points, piecewise linear, held beyond.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub profile: Vec<[f64; 2]>,
+}
+
+/// The sudden unbalance of the magnetic bearing: F_u (cos(φ + β), sin(φ + β)) from t_on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Unbalance {
+    /// Disc the force acts on (default "mb").
+    pub disc: String,
+    /// F_u [N] (default 30).
+    pub force: f64,
+    /// β [rad] (default 0).
+    pub phase: f64,
+    /// Onset t_on [s] (default 1.0).
+    pub t_on: f64,
+}
+
+/// The auxiliary-bearing ring and its passive mount.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Ring {
+    /// Disc that runs in the ring; its outer radius is the contact radius R (default "aux").
+    pub disc: String,
+    /// Radial clearance δ0 [m] (default 3e-4).
+    pub clearance: f64,
+    /// Ring mass m_a [kg] (default 0.5).
+    pub mass: f64,
+    /// Passive mount stiffness k_fix per axis [N/m] (default 1e7).
+    pub mount_stiffness: f64,
+    /// Passive mount damping c_fix per axis [N s/m] (default 200).
+    pub mount_damping: f64,
+}
+
+/// Rotor–ring contact.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Contact {
+    /// Coulomb coefficient μ [-] (default 0.3).
+    pub mu: f64,
+    /// Newton restitution ε [-] (default 0, as the paper).
+    pub restitution: f64,
+}
+
+/// Steps and duration (DESIGN.md §5).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Timing {
+    /// Plant step ΔtS [s] (default 1e-5).
+    pub dt_plant: f64,
+    /// Controller (communication, sampling) step ΔtC = N·ΔtS [s] (default 1e-4).
+    pub dt_controller: f64,
+    /// End time [s] (default 3.0).
+    pub t_end: f64,
+}
+
+/// Prox solver and time-stepping settings (MBSim's names in brackets).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Solver {
+    /// Gap below which a contact is closed [m] (gTol, default 1e-8).
+    pub gap_tolerance: f64,
+    /// Tolerance on relative velocities [m/s] (gdTol, default 1e-10).
+    pub velocity_tolerance: f64,
+    /// Tolerance on impulses [N s] (LaTol, default 1e-10).
+    pub impulse_tolerance: f64,
+    /// Iterations before a step fails (maxIter, default 10000).
+    pub max_iterations: usize,
+    /// α in r = α/G_ii, in (0, 2) (default 1).
+    pub r_factor: f64,
+    /// Project positions onto g_N ≥ 0 after each step (default true).
+    pub projection: bool,
+}
+
+/// Kind of rotor model reduction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ReductionKind {
+    /// All FE DOFs.
+    Full,
+    /// Craig–Bampton with the aux node physical.
+    CraigBampton,
+}
+
+/// Rotor model reduction.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReductionSpec {
+    /// "full" or "craig-bampton" (default craig-bampton).
+    pub kind: ReductionKind,
+    /// Highest fixed-interface mode kept [Hz] (default 5000).
+    pub cutoff_hz: f64,
+}
+
+/// Windows and thresholds of the metrics (DESIGN.md §6).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Metrics {
+    /// Length of the "steady" part at the end of the run [s] (default 0.5).
+    pub steady_window: f64,
+    /// A period counts as in contact when F_k exceeds this [N] (default 1e-3).
+    pub contact_threshold: f64,
+    /// Below this RMS orbit amplitude the whirl is "none" [m] (default 1e-8).
+    pub whirl_noise_floor: f64,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        let disc = |name: &str, z: f64, outer_diameter: f64, width: f64| DiscSpec {
+            name: name.into(),
+            z,
+            outer_diameter,
+            width,
+            density: None,
+        };
+        let bearing = |z: f64| BearingSpec {
+            z,
+            stiffness: 1e7,
+            damping: 100.0,
+        };
+        Self {
+            name: "reference rig".into(),
+            mode: Mode::Passive,
+            shaft: Shaft::default(),
+            damping: Damping::default(),
+            discs: vec![
+                disc("mb", 0.2, 0.06, 0.03),
+                disc("big", 0.4, 0.16, 0.02),
+                disc("aux", 0.6, 0.04, 0.02),
+            ],
+            bearings: vec![bearing(0.0), bearing(0.8)],
+            spin: Spin::default(),
+            unbalance: Unbalance::default(),
+            ring: Ring::default(),
+            contact: Contact::default(),
+            timing: Timing::default(),
+            solver: Solver::default(),
+            reduction: ReductionSpec::default(),
+            metrics: Metrics::default(),
+        }
+    }
+}
+
+impl Default for Shaft {
+    fn default() -> Self {
+        Self {
+            youngs_modulus: 211e9,
+            density: 7810.0,
+            diameter: 0.012,
+            length: 0.8,
+            elements: 16,
+            rotary_inertia: false,
+            gyroscopics: false,
+        }
+    }
+}
+
+impl Default for Damping {
+    fn default() -> Self {
+        Self {
+            kind: DampingKind::Modal,
+            ratio: 0.01,
+            alpha: 0.0,
+            beta: 0.0,
+        }
+    }
+}
+
+impl Default for Spin {
+    fn default() -> Self {
+        Self {
+            speed_rpm: 500.0,
+            profile: Vec::new(),
+        }
+    }
+}
+
+impl Default for Unbalance {
+    fn default() -> Self {
+        Self {
+            disc: "mb".into(),
+            force: 30.0,
+            phase: 0.0,
+            t_on: 1.0,
+        }
+    }
+}
+
+impl Default for Ring {
+    fn default() -> Self {
+        Self {
+            disc: "aux".into(),
+            clearance: 3e-4,
+            mass: 0.5,
+            mount_stiffness: 1e7,
+            mount_damping: 200.0,
+        }
+    }
+}
+
+impl Default for Contact {
+    fn default() -> Self {
+        Self {
+            mu: 0.3,
+            restitution: 0.0,
+        }
+    }
+}
+
+impl Default for Timing {
+    fn default() -> Self {
+        Self {
+            dt_plant: 1e-5,
+            dt_controller: 1e-4,
+            t_end: 3.0,
+        }
+    }
+}
+
+impl Default for Solver {
+    fn default() -> Self {
+        Self {
+            gap_tolerance: 1e-8,
+            velocity_tolerance: 1e-10,
+            impulse_tolerance: 1e-10,
+            max_iterations: 10_000,
+            r_factor: 1.0,
+            projection: true,
+        }
+    }
+}
+
+impl Default for ReductionSpec {
+    fn default() -> Self {
+        Self {
+            kind: ReductionKind::CraigBampton,
+            cutoff_hz: 5000.0,
+        }
+    }
+}
+
+impl Default for Metrics {
+    fn default() -> Self {
+        Self {
+            steady_window: 0.5,
+            contact_threshold: 1e-3,
+            whirl_noise_floor: 1e-8,
+        }
+    }
+}
+
+/// The typed scenario of a TOML table; unknown keys and wrong types name their dotted key.
+fn typed(table: toml::Table) -> Result<Scenario, ScenarioError> {
+    serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+        let key = e.path().to_string();
+        // toml appends "in `key`" on a second line; the key is already in front.
+        let message = e
+            .into_inner()
+            .to_string()
+            .lines()
+            .next()
+            .unwrap_or_default()
+            .to_string();
+        ScenarioError::Field {
+            key: if key == "." {
+                "(top level)".into()
+            } else {
+                key
+            },
+            message,
+        }
+    })
+}
+
+impl Scenario {
+    /// Reads, overrides (`KEY=VALUE` each) and validates a scenario file.
+    pub fn load(path: &Path, overrides: &[String]) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Self::from_toml(&text, &path.display().to_string(), overrides)
+    }
+
+    /// Parses, overrides and validates scenario text; `origin` names it in errors.
+    ///
+    /// The overrides apply to the resolved scenario (file plus defaults), so a key that only
+    /// exists as a default (`bearings.0.damping` in a file without bearings) can be set too.
+    pub fn from_toml(
+        text: &str,
+        origin: &str,
+        overrides: &[String],
+    ) -> Result<Self, ScenarioError> {
+        let table: toml::Table =
+            text.parse()
+                .map_err(|e: toml::de::Error| ScenarioError::Syntax {
+                    path: origin.into(),
+                    message: e.message().to_string(),
+                })?;
+        let mut scenario = typed(table)?;
+        if !overrides.is_empty() {
+            let mut resolved =
+                toml::Table::try_from(&scenario).expect("a scenario always serialises");
+            for o in overrides {
+                apply_override(&mut resolved, o)?;
+            }
+            scenario = typed(resolved)?;
+        }
+        scenario.validate()?;
+        Ok(scenario)
+    }
+
+    /// The fully resolved scenario as TOML.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a scenario always serialises")
+    }
+
+    /// The disc with this name.
+    pub fn disc(&self, name: &str) -> Option<&DiscSpec> {
+        self.discs.iter().find(|d| d.name == name)
+    }
+
+    /// Controller periods per run, K = round((t_end)/ΔtC).
+    pub fn periods(&self) -> u64 {
+        (self.timing.t_end / self.timing.dt_controller).round() as u64
+    }
+
+    /// Plant steps per controller period, N = ΔtC/ΔtS (validated to be an integer).
+    pub fn steps_per_period(&self) -> u64 {
+        (self.timing.dt_controller / self.timing.dt_plant).round() as u64
+    }
+}

@@ -1,0 +1,256 @@
+//! Physical validation of a typed scenario: each rule names the key, the value and the rule.
+
+use super::{DampingKind, Scenario, ScenarioError};
+
+fn invalid(key: impl Into<String>, value: impl std::fmt::Display, rule: &str) -> ScenarioError {
+    ScenarioError::Invalid {
+        key: key.into(),
+        value: value.to_string(),
+        rule: rule.into(),
+    }
+}
+
+fn positive(key: &str, value: f64) -> Result<(), ScenarioError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(key, value, "must be a finite number > 0"))
+    }
+}
+
+fn non_negative(key: &str, value: f64) -> Result<(), ScenarioError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(key, value, "must be a finite number ≥ 0"))
+    }
+}
+
+/// Whether `x` is an integer multiple of `unit` to 1e-9 relative.
+fn is_multiple(x: f64, unit: f64) -> bool {
+    let n = (x / unit).round();
+    n >= 1.0 && (x - n * unit).abs() <= 1e-9 * x.abs()
+}
+
+impl Scenario {
+    /// Checks every physical rule; the first violation is returned.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        let s = &self.shaft;
+        positive("shaft.youngs_modulus", s.youngs_modulus)?;
+        positive("shaft.density", s.density)?;
+        positive("shaft.diameter", s.diameter)?;
+        positive("shaft.length", s.length)?;
+        if s.elements == 0 || s.elements > 400 {
+            return Err(invalid(
+                "shaft.elements",
+                s.elements,
+                "must be between 1 and 400",
+            ));
+        }
+        let element = s.length / s.elements as f64;
+        let on_node = |key: &str, z: f64| {
+            if !(z.is_finite() && (0.0..=s.length * (1.0 + 1e-12)).contains(&z)) {
+                return Err(invalid(
+                    key,
+                    z,
+                    &format!("must lie on the shaft, 0 ≤ z ≤ {}", s.length),
+                ));
+            }
+            if (z / element - (z / element).round()).abs() > 1e-6 {
+                return Err(invalid(
+                    key,
+                    z,
+                    &format!(
+                        "must be a node of the shaft (a multiple of L/elements = {element} m)"
+                    ),
+                ));
+            }
+            Ok(())
+        };
+        let d = &self.damping;
+        match d.kind {
+            DampingKind::Modal => {
+                if !(d.ratio.is_finite() && (0.0..1.0).contains(&d.ratio)) {
+                    return Err(invalid("damping.ratio", d.ratio, "must satisfy 0 ≤ ζ < 1"));
+                }
+            }
+            DampingKind::Rayleigh => {
+                non_negative("damping.alpha", d.alpha)?;
+                non_negative("damping.beta", d.beta)?;
+            }
+        }
+        for (i, disc) in self.discs.iter().enumerate() {
+            let key = |f: &str| format!("discs.{i}.{f}");
+            if disc.name.is_empty() {
+                return Err(invalid(key("name"), "\"\"", "must not be empty"));
+            }
+            if self.discs[..i].iter().any(|o| o.name == disc.name) {
+                return Err(invalid(
+                    key("name"),
+                    format!("\"{}\"", disc.name),
+                    "disc names must be unique",
+                ));
+            }
+            on_node(&key("z"), disc.z)?;
+            positive(&key("outer_diameter"), disc.outer_diameter)?;
+            if disc.outer_diameter <= s.diameter {
+                return Err(invalid(
+                    key("outer_diameter"),
+                    disc.outer_diameter,
+                    "must exceed the shaft diameter",
+                ));
+            }
+            positive(&key("width"), disc.width)?;
+            if let Some(rho) = disc.density {
+                positive(&key("density"), rho)?;
+            }
+        }
+        for (i, b) in self.bearings.iter().enumerate() {
+            on_node(&format!("bearings.{i}.z"), b.z)?;
+            positive(&format!("bearings.{i}.stiffness"), b.stiffness)?;
+            non_negative(&format!("bearings.{i}.damping"), b.damping)?;
+        }
+        let node = |z: f64| (z / element).round() as i64;
+        let distinct = {
+            let mut nodes: Vec<i64> = self.bearings.iter().map(|b| node(b.z)).collect();
+            nodes.sort_unstable();
+            nodes.dedup();
+            nodes.len()
+        };
+        if distinct < 2 {
+            return Err(invalid(
+                "bearings",
+                self.bearings.len(),
+                "the rotor needs bearings at two different nodes at least",
+            ));
+        }
+        if !self.spin.speed_rpm.is_finite() {
+            return Err(invalid(
+                "spin.speed_rpm",
+                self.spin.speed_rpm,
+                "must be finite",
+            ));
+        }
+        for (i, p) in self.spin.profile.iter().enumerate() {
+            if !(p[0].is_finite() && p[0] >= 0.0 && p[1].is_finite()) {
+                return Err(invalid(
+                    format!("spin.profile.{i}"),
+                    format!("{p:?}"),
+                    "must be [t ≥ 0, finite speed]",
+                ));
+            }
+            if i > 0 && p[0] <= self.spin.profile[i - 1][0] {
+                return Err(invalid(
+                    format!("spin.profile.{i}"),
+                    format!("{p:?}"),
+                    "times must be strictly increasing",
+                ));
+            }
+        }
+        let u = &self.unbalance;
+        if self.disc(&u.disc).is_none() {
+            return Err(invalid(
+                "unbalance.disc",
+                format!("\"{}\"", u.disc),
+                "must name one of the discs",
+            ));
+        }
+        non_negative("unbalance.force", u.force)?;
+        if !u.phase.is_finite() {
+            return Err(invalid("unbalance.phase", u.phase, "must be finite"));
+        }
+        non_negative("unbalance.t_on", u.t_on)?;
+        let r = &self.ring;
+        let Some(ring_disc) = self.disc(&r.disc) else {
+            return Err(invalid(
+                "ring.disc",
+                format!("\"{}\"", r.disc),
+                "must name one of the discs",
+            ));
+        };
+        positive("ring.clearance", r.clearance)?;
+        if r.clearance >= 0.5 * ring_disc.outer_diameter {
+            return Err(invalid(
+                "ring.clearance",
+                r.clearance,
+                "must be smaller than the disc radius",
+            ));
+        }
+        positive("ring.mass", r.mass)?;
+        non_negative("ring.mount_stiffness", r.mount_stiffness)?;
+        non_negative("ring.mount_damping", r.mount_damping)?;
+        non_negative("contact.mu", self.contact.mu)?;
+        if !(0.0..=1.0).contains(&self.contact.restitution) {
+            return Err(invalid(
+                "contact.restitution",
+                self.contact.restitution,
+                "must satisfy 0 ≤ ε ≤ 1",
+            ));
+        }
+        let t = &self.timing;
+        positive("timing.dt_plant", t.dt_plant)?;
+        positive("timing.dt_controller", t.dt_controller)?;
+        if !is_multiple(t.dt_controller, t.dt_plant) {
+            return Err(invalid(
+                "timing.dt_controller",
+                t.dt_controller,
+                &format!(
+                    "must be an integer multiple N ≥ 1 of timing.dt_plant = {}",
+                    t.dt_plant
+                ),
+            ));
+        }
+        positive("timing.t_end", t.t_end)?;
+        if t.t_end <= u.t_on {
+            return Err(invalid(
+                "timing.t_end",
+                t.t_end,
+                &format!("must be later than unbalance.t_on = {}", u.t_on),
+            ));
+        }
+        if !is_multiple(t.t_end, t.dt_controller) {
+            return Err(invalid(
+                "timing.t_end",
+                t.t_end,
+                &format!(
+                    "must be a multiple of timing.dt_controller = {}",
+                    t.dt_controller
+                ),
+            ));
+        }
+        let v = &self.solver;
+        positive("solver.gap_tolerance", v.gap_tolerance)?;
+        positive("solver.velocity_tolerance", v.velocity_tolerance)?;
+        positive("solver.impulse_tolerance", v.impulse_tolerance)?;
+        if v.max_iterations == 0 {
+            return Err(invalid(
+                "solver.max_iterations",
+                v.max_iterations,
+                "must be ≥ 1",
+            ));
+        }
+        if !(v.r_factor > 0.0 && v.r_factor < 2.0) {
+            return Err(invalid(
+                "solver.r_factor",
+                v.r_factor,
+                "must satisfy 0 < α < 2",
+            ));
+        }
+        positive("reduction.cutoff_hz", self.reduction.cutoff_hz)?;
+        let m = &self.metrics;
+        positive("metrics.steady_window", m.steady_window)?;
+        if m.steady_window > t.t_end - u.t_on {
+            return Err(invalid(
+                "metrics.steady_window",
+                m.steady_window,
+                &format!(
+                    "must fit between unbalance.t_on and timing.t_end ({} s)",
+                    t.t_end - u.t_on
+                ),
+            ));
+        }
+        non_negative("metrics.contact_threshold", m.contact_threshold)?;
+        non_negative("metrics.whirl_noise_floor", m.whirl_noise_floor)?;
+        Ok(())
+    }
+}

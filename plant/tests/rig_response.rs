@@ -1,0 +1,170 @@
+//! The assembled rig against independent answers: the FE frequency response (no contact),
+//! energy conservation, bit-exact determinism and the drift projection.
+
+use nalgebra::{Complex, DVector};
+use proptest::prelude::*;
+use rubsim_plant::rig::{rotor_definition, rpm_to_rad_per_s, Rig};
+use rubsim_plant::rotor::{dof, ComplexRotor};
+use rubsim_plant::run::run_passive;
+use rubsim_plant::scenario::Scenario;
+
+fn scenario(overrides: &[&str]) -> Scenario {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    Scenario::from_toml("", "test", &o).unwrap()
+}
+
+/// Steady unbalance response at the three discs against the FE model's own frequency-domain
+/// solution, within 0.5 %, for the reduced (default) and the full model.
+#[test]
+fn unbalance_response_without_contact_matches_the_frequency_domain() {
+    for kind in ["craig-bampton", "full"] {
+        let s = scenario(&[
+            "ring.clearance=0.015",
+            "unbalance.t_on=0.0",
+            "timing.t_end=8.0",
+            &format!("reduction.kind=\"{kind}\""),
+        ]);
+        let mut rig = Rig::new(&s).unwrap();
+        let omega = rpm_to_rad_per_s(s.spin.speed_rpm);
+        let def = rotor_definition(&s, vec![]);
+        let complex = ComplexRotor::new(&rig.rotor).unwrap();
+        let mb = def.disc("mb").unwrap().node;
+        let mut force = DVector::from_element(complex.dofs(), Complex::new(0.0, 0.0));
+        force[complex
+            .index_of(rig.rotor.free_index(mb, dof::U).unwrap())
+            .unwrap()] = Complex::from_polar(s.unbalance.force, s.unbalance.phase);
+        let expected = complex.forced_response(omega, &force).unwrap();
+        // Project w(t) = u + iv onto e^{iΩt} over 16 spin periods at the end of the run.
+        let period = std::f64::consts::TAU / omega;
+        let dt = s.timing.dt_plant;
+        let window_steps = (16.0 * period / dt).round() as u64;
+        let total = (s.timing.t_end / dt).round() as u64;
+        let nodes: Vec<usize> = s
+            .discs
+            .iter()
+            .map(|d| def.disc(&d.name).unwrap().node)
+            .collect();
+        let mut sums = vec![Complex::new(0.0, 0.0); nodes.len()];
+        for step in 0..total {
+            rig.integrator.step().unwrap();
+            if step >= total - window_steps {
+                let t = rig.integrator.time();
+                let rot = Complex::from_polar(1.0, -omega * t);
+                for (sum, &node) in sums.iter_mut().zip(&nodes) {
+                    let (u, v) = rig.node_translation(node).unwrap();
+                    *sum += Complex::new(u, v) * rot;
+                }
+            }
+        }
+        for (sum, &node) in sums.iter().zip(&nodes) {
+            let measured = sum / window_steps as f64;
+            let w = expected[complex
+                .index_of(rig.rotor.free_index(node, dof::U).unwrap())
+                .unwrap()];
+            let error = (measured - w).norm() / w.norm();
+            assert!(
+                error < 5e-3,
+                "{kind}, node {node}: |W| {} m vs {} m, relative error {error:.2e}",
+                measured.norm(),
+                w.norm()
+            );
+        }
+    }
+}
+
+fn undamped_rig() -> Rig {
+    Rig::new(&scenario(&[
+        "damping.ratio=0.0",
+        "bearings.0.damping=0.0",
+        "bearings.1.damping=0.0",
+        "ring.mount_damping=0.0",
+        "unbalance.force=0.0",
+        "ring.clearance=0.015",
+        "spin.speed_rpm=3000.0",
+        "shaft.gyroscopics=true",
+        "shaft.rotary_inertia=true",
+    ]))
+    .unwrap()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(16))]
+
+    /// Without damping or forcing the implicit midpoint rule keeps ½uᵀMu + ½qᵀKq (gyroscopic
+    /// forces do no work), whatever the initial state.
+    #[test]
+    fn energy_is_conserved_without_damping(seed in proptest::collection::vec(-1.0f64..1.0, 64)) {
+        let mut rig = undamped_rig();
+        let n = rig.integrator.q().len();
+        let q: Vec<f64> = (0..n).map(|i| 1e-5 * seed[i % seed.len()]).collect();
+        let u: Vec<f64> = (0..n).map(|i| 1e-3 * seed[(i + 7) % seed.len()]).collect();
+        rig.integrator.set_state(0.0, &q, &u);
+        let e0 = rig.integrator.system().energy(&q, &u);
+        for _ in 0..2000 {
+            rig.integrator.step().unwrap();
+        }
+        let e1 = rig.integrator.system().energy(rig.integrator.q(), rig.integrator.u());
+        prop_assert!((e1 - e0).abs() <= 1e-10 * e0, "energy {e0} -> {e1}");
+    }
+}
+
+fn short_rub(overrides: &[&str]) -> Rig {
+    let mut o = vec![
+        "unbalance.t_on=0.0",
+        "timing.t_end=0.5",
+        "metrics.steady_window=0.1",
+    ];
+    o.extend_from_slice(overrides);
+    let s = scenario(&o);
+    let mut rig = Rig::new(&s).unwrap();
+    run_passive(&mut rig, s.periods(), |_| Ok::<(), std::io::Error>(())).unwrap();
+    rig
+}
+
+#[test]
+fn two_identical_runs_are_bit_identical() {
+    let bits = |rig: &Rig| {
+        rig.integrator
+            .q()
+            .iter()
+            .chain(rig.integrator.u())
+            .map(|x| x.to_bits())
+            .collect::<Vec<u64>>()
+    };
+    let first = short_rub(&[]);
+    assert!(
+        first.integrator.statistics().steps_with_laws > 1000,
+        "the run must include contact"
+    );
+    assert_eq!(
+        bits(&first),
+        bits(&short_rub(&[])),
+        "two identical runs diverged"
+    );
+}
+
+/// Without the projection, |r_N| creeps outward in persistent contact (DESIGN.md §3.4 step 6).
+#[test]
+fn drift_projection_keeps_the_rotor_inside_the_ring() {
+    let penetration = |rig: &Rig| {
+        let q = rig.integrator.q();
+        let (rx, ry) = (
+            q[rig.rotor_dofs.0] - q[rig.ring_dofs.0],
+            q[rig.rotor_dofs.1] - q[rig.ring_dofs.1],
+        );
+        rx.hypot(ry) - 3e-4
+    };
+    let projected = short_rub(&[]);
+    assert!(projected.integrator.statistics().projections > 1000);
+    assert!(
+        penetration(&projected) <= 1e-15,
+        "penetration {}",
+        penetration(&projected)
+    );
+    let drifting = short_rub(&["solver.projection=false"]);
+    assert!(
+        penetration(&drifting) > 1e-7,
+        "penetration without projection {}",
+        penetration(&drifting)
+    );
+}

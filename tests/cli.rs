@@ -1,0 +1,221 @@
+//! End-to-end tests of the `rubsim` binary: scenario checking, bad input, a short passive run,
+//! modes. Each test works in its own temporary directory.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const PASSIVE: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../scenarios/passive-500rpm.toml"
+);
+
+fn rubsim(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rubsim"))
+        .args(args)
+        .output()
+        .expect("rubsim runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("rubsim-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn the_reference_scenario_checks_and_prints_a_scenario_that_reparses_identically() {
+    let o = rubsim(&["check", PASSIVE]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let printed = rubsim(&["check", PASSIVE, "--print"]);
+    assert!(printed.status.success());
+    let dir = temp_dir("print");
+    let path = dir.join("resolved.toml");
+    std::fs::write(&path, &printed.stdout).unwrap();
+    let again = rubsim(&["check", path.to_str().unwrap(), "--print"]);
+    assert_eq!(
+        printed.stdout, again.stdout,
+        "the resolved scenario does not round-trip"
+    );
+    let text = String::from_utf8(printed.stdout).unwrap();
+    assert!(
+        text.contains("clearance = 0.0003") && text.contains("cutoff_hz"),
+        "{text}"
+    );
+}
+
+/// Each bad value exits with 2 and names the key, the value and the rule.
+#[test]
+fn bad_input_is_rejected_with_exit_code_2_naming_key_value_and_rule() {
+    let cases: &[(&str, &[&str])] = &[
+        ("ring.mass=-0.5", &["ring.mass", "-0.5", "> 0"]),
+        ("ring.clearance=0", &["ring.clearance", "0", "> 0"]),
+        ("timing.dt_plant=0", &["timing.dt_plant", "0", "> 0"]),
+        (
+            "timing.dt_plant=-1e-5",
+            &["timing.dt_plant", "-0.00001", "> 0"],
+        ),
+        (
+            "timing.t_end=0.5",
+            &["timing.t_end", "0.5", "later than unbalance.t_on"],
+        ),
+        (
+            "timing.dt_controller=1.5e-5",
+            &["timing.dt_controller", "integer multiple"],
+        ),
+        ("discs.0.z=0.21", &["discs.0.z", "0.21", "node"]),
+        ("contact.mu=-0.1", &["contact.mu", "-0.1", "≥ 0"]),
+        (
+            "shaft.elements=0",
+            &["shaft.elements", "0", "between 1 and 400"],
+        ),
+        (
+            "unbalance.disc=nowhere",
+            &["unbalance.disc", "nowhere", "one of the discs"],
+        ),
+        ("ring.colour=1", &["ring", "unknown field `colour`"]),
+        (
+            "ring.clearance=\"wide\"",
+            &["ring.clearance", "invalid type"],
+        ),
+        ("shaft.elements=1.5", &["shaft.elements", "invalid type"]),
+        ("no-equals-sign", &["no-equals-sign", "KEY=VALUE"]),
+    ];
+    for (set, needles) in cases {
+        let o = rubsim(&["check", PASSIVE, "--set", set]);
+        assert_eq!(o.status.code(), Some(2), "--set {set}: {}", stderr(&o));
+        let e = stderr(&o);
+        for n in *needles {
+            assert!(e.contains(n), "--set {set}: `{n}` missing from: {e}");
+        }
+        assert!(!e.contains("panicked"), "{e}");
+    }
+}
+
+#[test]
+fn unknown_keys_and_type_errors_in_the_file_name_the_key() {
+    let dir = temp_dir("file");
+    let cases = [
+        ("[ring]\nclearence = 3e-4\n", "ring"),
+        ("[timing]\nt_end = \"3\"\n", "timing.t_end"),
+        (
+            "[[discs]]\nname = \"a\"\nz = 0.1\nwidth = 0.1\n",
+            "discs[0]",
+        ),
+        ("this is = not toml =\n", "not valid TOML"),
+    ];
+    for (i, (text, needle)) in cases.iter().enumerate() {
+        let path = dir.join(format!("bad{i}.toml"));
+        std::fs::write(&path, text).unwrap();
+        let o = rubsim(&["check", path.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{text}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains(needle),
+            "{text}: `{needle}` missing from {}",
+            stderr(&o)
+        );
+    }
+    let o = rubsim(&["check", "/nonexistent/scenario.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("/nonexistent/scenario.toml"));
+}
+
+fn short_run(out: &Path) -> Output {
+    rubsim(&[
+        "run",
+        PASSIVE,
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "unbalance.t_on=0.1",
+        "--set",
+        "timing.t_end=0.7",
+        "--set",
+        "metrics.steady_window=0.3",
+    ])
+}
+
+#[test]
+fn a_short_passive_run_writes_the_summary_and_a_bit_identical_timeseries() {
+    let dir = temp_dir("run");
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    let o = short_run(&a);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(short_run(&b).status.success());
+    let csv = std::fs::read_to_string(a.join("timeseries.csv")).unwrap();
+    assert_eq!(
+        csv,
+        std::fs::read_to_string(b.join("timeseries.csv")).unwrap(),
+        "two identical runs diverged"
+    );
+    let mut lines = csv.lines();
+    assert!(lines.next().unwrap().starts_with(
+        "t_s,rotor_x_m,rotor_y_m,ring_x_m,ring_y_m,shaft_max_deflection_m,contact_force_n"
+    ));
+    assert_eq!(lines.count(), 7000, "one row per controller period");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "/scenario",
+        "/mode",
+        "/t_on",
+        "/t_end",
+        "/contact/peak_force_n",
+        "/contact/rms_force_n",
+        "/contact/steady_contact_fraction",
+        "/deflection/shaft_peak_m",
+        "/deflection/shaft_steady_max_m",
+        "/deflection/aux_peak_m",
+        "/deflection/aux_steady_max_m",
+        "/whirl/direction",
+        "/whirl/frequency_hz",
+        "/whirl/ratio_to_spin",
+        "/performance/wall_s",
+        "/performance/simulated_s",
+        "/performance/real_time_factor",
+        "/performance/plant_steps",
+        "/performance/max_contact_iterations",
+    ] {
+        assert!(summary.pointer(key).is_some(), "summary.json lacks {key}");
+    }
+    assert_eq!(summary["performance"]["plant_steps"], 70_000);
+    assert!(
+        summary["contact"]["peak_force_n"].as_f64().unwrap() > 10.0,
+        "the rotor reached the ring"
+    );
+}
+
+#[test]
+fn modes_json_has_free_and_pinned_lists_sorted_by_frequency() {
+    let o = rubsim(&["modes", PASSIVE, "--speeds", "0,500", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for list in ["free", "pinned"] {
+        let speeds = v[list].as_array().unwrap();
+        assert_eq!(speeds.len(), 2);
+        assert_eq!(speeds[0]["rpm"], 0.0);
+        let modes = speeds[1]["modes"].as_array().unwrap();
+        assert!(modes.len() >= 2);
+        let f: Vec<f64> = modes
+            .iter()
+            .map(|m| m["frequency_hz"].as_f64().unwrap())
+            .collect();
+        assert!(
+            f.windows(2).all(|w| w[0] <= w[1]),
+            "{list} not sorted: {f:?}"
+        );
+        for m in modes {
+            assert!(["forward", "backward"].contains(&m["whirl"].as_str().unwrap()));
+            assert!(m["damping_ratio"].as_f64().unwrap() > 0.0);
+        }
+    }
+    // Pinning the aux node stiffens the rotor.
+    let first = |list: &str| v[list][1]["modes"][0]["frequency_hz"].as_f64().unwrap();
+    assert!(first("pinned") > first("free"));
+    let bad = rubsim(&["modes", PASSIVE, "--speeds", "abc"]);
+    assert_eq!(bad.status.code(), Some(2));
+}
