@@ -1,6 +1,6 @@
 //! Small dense linear-algebra helpers on top of nalgebra.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 
 /// Eigen-pairs of the symmetric definite pencil (K, M): K φ = ω² M φ.
 #[derive(Debug, Clone)]
@@ -61,22 +61,33 @@ pub fn block_diagonal(blocks: &[&DMatrix<f64>]) -> DMatrix<f64> {
     out
 }
 
-/// y ← y + A x, column by column: a fixed summation order that still vectorises without
-/// fast-math (each yᵢ is summed over j = 0, 1, … in order).
+/// y ← y + A x with each yᵢ summed over j = 0, 1, … strictly in order: a fixed summation order
+/// (no fast-math needed to vectorise), the same bits as the plain column loop. Four columns are
+/// taken per pass so y is loaded and stored a quarter as often.
 #[inline]
 pub fn gemv_acc(y: &mut [f64], a: &DMatrix<f64>, x: &[f64]) {
     let n = a.nrows();
-    debug_assert_eq!(y.len(), n);
-    debug_assert_eq!(x.len(), a.ncols());
+    assert_eq!(y.len(), n);
+    assert_eq!(x.len(), a.ncols());
     let data = a.as_slice();
-    for (j, &xj) in x.iter().enumerate() {
-        if xj == 0.0 {
-            continue;
+    let mut blocks = x.chunks_exact(4);
+    let mut j = 0;
+    for xs in &mut blocks {
+        let c0 = &data[j * n..(j + 1) * n];
+        let c1 = &data[(j + 1) * n..(j + 2) * n];
+        let c2 = &data[(j + 2) * n..(j + 3) * n];
+        let c3 = &data[(j + 3) * n..(j + 4) * n];
+        for i in 0..n {
+            y[i] = y[i] + c0[i] * xs[0] + c1[i] * xs[1] + c2[i] * xs[2] + c3[i] * xs[3];
         }
+        j += 4;
+    }
+    for &xj in blocks.remainder() {
         let col = &data[j * n..(j + 1) * n];
         for (yi, &aij) in y.iter_mut().zip(col) {
             *yi += aij * xj;
         }
+        j += 1;
     }
 }
 
@@ -90,7 +101,25 @@ pub fn asymmetry(a: &DMatrix<f64>) -> f64 {
     }
 }
 
-/// A column vector from a slice.
-pub fn vector(x: &[f64]) -> DVector<f64> {
-    DVector::from_column_slice(x)
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn blocked_gemv_gives_the_bits_of_the_plain_column_loop() {
+        for (rows, cols) in [(7, 13), (32, 64), (5, 3)] {
+            let a = DMatrix::from_fn(rows, cols, |i, j| ((i * 31 + j * 17) as f64).sin() * 1e3);
+            let x: Vec<f64> = (0..cols).map(|j| (j as f64 * 0.7).cos()).collect();
+            let mut y = vec![0.25; rows];
+            gemv_acc(&mut y, &a, &x);
+            let mut plain = vec![0.25; rows];
+            for (j, &xj) in x.iter().enumerate() {
+                for i in 0..rows {
+                    plain[i] += a[(i, j)] * xj;
+                }
+            }
+            let bits = |v: &[f64]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&y), bits(&plain));
+        }
+    }
 }

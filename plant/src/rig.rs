@@ -128,6 +128,8 @@ pub struct Rig {
     translations: Vec<f64>,
     /// Plant steps per controller period N.
     steps_per_period: u64,
+    /// ΔtC [s].
+    dt_controller: f64,
 }
 
 impl Rig {
@@ -234,6 +236,7 @@ impl Rig {
             translations: vec![0.0; rows.len()],
             node_translations,
             steps_per_period: s.steps_per_period(),
+            dt_controller: s.timing.dt_controller,
         })
     }
 
@@ -242,10 +245,11 @@ impl Rig {
         self.steps_per_period
     }
 
-    /// The sensor frame of period k at the current state.
+    /// The sensor frame of period k at the current state, stamped t_k = k·ΔtC (DESIGN.md §5:
+    /// never accumulated). The encoder angle is read at the integrator's own time.
     pub fn sensor_frame(&self, k: u64) -> SensorFrame {
         let q = self.integrator.q();
-        let t = self.integrator.time();
+        let t = k as f64 * self.dt_controller;
         SensorFrame {
             k,
             t,
@@ -253,7 +257,7 @@ impl Rig {
             rotor_y: q[self.rotor_dofs.1],
             ring_x: q[self.ring_dofs.0],
             ring_y: q[self.ring_dofs.1],
-            encoder_angle: self.integrator.spin().angle(t),
+            encoder_angle: self.integrator.spin().angle(self.integrator.time()),
         }
     }
 

@@ -112,7 +112,9 @@ impl Link for RingContact {
 
     fn constraint(&self, input: &LinkInput) -> Constraint {
         let (x, y) = self.relative_position(input.q);
-        let r = x.hypot(y);
+        // sqrt(x² + y²) rather than libm's hypot: no overflow is possible at these scales, and
+        // it costs a tenth.
+        let r = (x * x + y * y).sqrt();
         // At the exact centre the direction is undefined; the gap is δ0 there, far from closed.
         let (nx, ny) = if r > 0.0 { (x / r, y / r) } else { (1.0, 0.0) };
         let (tx, ty) = (-ny, nx);
