@@ -4,16 +4,10 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-const PASSIVE: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../scenarios/passive-500rpm.toml"
-);
+const PASSIVE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/passive-500rpm.toml");
 
 fn rubsim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rubsim"))
-        .args(args)
-        .output()
-        .expect("rubsim runs")
+    Command::new(env!("CARGO_BIN_EXE_rubsim")).args(args).output().expect("rubsim runs")
 }
 
 fn stderr(o: &Output) -> String {
@@ -37,15 +31,9 @@ fn the_reference_scenario_checks_and_prints_a_scenario_that_reparses_identically
     let path = dir.join("resolved.toml");
     std::fs::write(&path, &printed.stdout).unwrap();
     let again = rubsim(&["check", path.to_str().unwrap(), "--print"]);
-    assert_eq!(
-        printed.stdout, again.stdout,
-        "the resolved scenario does not round-trip"
-    );
+    assert_eq!(printed.stdout, again.stdout, "the resolved scenario does not round-trip");
     let text = String::from_utf8(printed.stdout).unwrap();
-    assert!(
-        text.contains("clearance = 0.0003") && text.contains("cutoff_hz"),
-        "{text}"
-    );
+    assert!(text.contains("clearance = 0.0003") && text.contains("cutoff_hz"), "{text}");
 }
 
 /// Each bad value exits with 2 and names the key, the value and the rule.
@@ -55,33 +43,15 @@ fn bad_input_is_rejected_with_exit_code_2_naming_key_value_and_rule() {
         ("ring.mass=-0.5", &["ring.mass", "-0.5", "> 0"]),
         ("ring.clearance=0", &["ring.clearance", "0", "> 0"]),
         ("timing.dt_plant=0", &["timing.dt_plant", "0", "> 0"]),
-        (
-            "timing.dt_plant=-1e-5",
-            &["timing.dt_plant", "-0.00001", "> 0"],
-        ),
-        (
-            "timing.t_end=0.5",
-            &["timing.t_end", "0.5", "later than unbalance.t_on"],
-        ),
-        (
-            "timing.dt_controller=1.5e-5",
-            &["timing.dt_controller", "integer multiple"],
-        ),
+        ("timing.dt_plant=-1e-5", &["timing.dt_plant", "-0.00001", "> 0"]),
+        ("timing.t_end=0.5", &["timing.t_end", "0.5", "later than unbalance.t_on"]),
+        ("timing.dt_controller=1.5e-5", &["timing.dt_controller", "integer multiple"]),
         ("discs.0.z=0.21", &["discs.0.z", "0.21", "node"]),
         ("contact.mu=-0.1", &["contact.mu", "-0.1", "≥ 0"]),
-        (
-            "shaft.elements=0",
-            &["shaft.elements", "0", "between 1 and 400"],
-        ),
-        (
-            "unbalance.disc=nowhere",
-            &["unbalance.disc", "nowhere", "one of the discs"],
-        ),
+        ("shaft.elements=0", &["shaft.elements", "0", "between 1 and 400"]),
+        ("unbalance.disc=nowhere", &["unbalance.disc", "nowhere", "one of the discs"]),
         ("ring.colour=1", &["ring", "unknown field `colour`"]),
-        (
-            "ring.clearance=\"wide\"",
-            &["ring.clearance", "invalid type"],
-        ),
+        ("ring.clearance=\"wide\"", &["ring.clearance", "invalid type"]),
         ("shaft.elements=1.5", &["shaft.elements", "invalid type"]),
         ("no-equals-sign", &["no-equals-sign", "KEY=VALUE"]),
     ];
@@ -102,10 +72,7 @@ fn unknown_keys_and_type_errors_in_the_file_name_the_key() {
     let cases = [
         ("[ring]\nclearence = 3e-4\n", "ring"),
         ("[timing]\nt_end = \"3\"\n", "timing.t_end"),
-        (
-            "[[discs]]\nname = \"a\"\nz = 0.1\nwidth = 0.1\n",
-            "discs[0]",
-        ),
+        ("[[discs]]\nname = \"a\"\nz = 0.1\nwidth = 0.1\n", "discs[0]"),
         ("this is = not toml =\n", "not valid TOML"),
     ];
     for (i, (text, needle)) in cases.iter().enumerate() {
@@ -113,11 +80,7 @@ fn unknown_keys_and_type_errors_in_the_file_name_the_key() {
         std::fs::write(&path, text).unwrap();
         let o = rubsim(&["check", path.to_str().unwrap()]);
         assert_eq!(o.status.code(), Some(2), "{text}: {}", stderr(&o));
-        assert!(
-            stderr(&o).contains(needle),
-            "{text}: `{needle}` missing from {}",
-            stderr(&o)
-        );
+        assert!(stderr(&o).contains(needle), "{text}: `{needle}` missing from {}", stderr(&o));
     }
     let o = rubsim(&["check", "/nonexistent/scenario.toml"]);
     assert_eq!(o.status.code(), Some(2));
@@ -147,15 +110,12 @@ fn a_short_passive_run_writes_the_summary_and_a_bit_identical_timeseries() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(short_run(&b).status.success());
     let csv = std::fs::read_to_string(a.join("timeseries.csv")).unwrap();
-    assert_eq!(
-        csv,
-        std::fs::read_to_string(b.join("timeseries.csv")).unwrap(),
-        "two identical runs diverged"
-    );
+    assert_eq!(csv, std::fs::read_to_string(b.join("timeseries.csv")).unwrap(), "two identical runs diverged");
     let mut lines = csv.lines();
-    assert!(lines.next().unwrap().starts_with(
-        "t_s,rotor_x_m,rotor_y_m,ring_x_m,ring_y_m,shaft_max_deflection_m,contact_force_n"
-    ));
+    assert!(lines
+        .next()
+        .unwrap()
+        .starts_with("t_s,rotor_x_m,rotor_y_m,ring_x_m,ring_y_m,shaft_max_deflection_m,contact_force_n"));
     assert_eq!(lines.count(), 7000, "one row per controller period");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(a.join("summary.json")).unwrap()).unwrap();
@@ -183,10 +143,7 @@ fn a_short_passive_run_writes_the_summary_and_a_bit_identical_timeseries() {
         assert!(summary.pointer(key).is_some(), "summary.json lacks {key}");
     }
     assert_eq!(summary["performance"]["plant_steps"], 70_000);
-    assert!(
-        summary["contact"]["peak_force_n"].as_f64().unwrap() > 10.0,
-        "the rotor reached the ring"
-    );
+    assert!(summary["contact"]["peak_force_n"].as_f64().unwrap() > 10.0, "the rotor reached the ring");
 }
 
 #[test]
@@ -200,14 +157,8 @@ fn modes_json_has_free_and_pinned_lists_sorted_by_frequency() {
         assert_eq!(speeds[0]["rpm"], 0.0);
         let modes = speeds[1]["modes"].as_array().unwrap();
         assert!(modes.len() >= 2);
-        let f: Vec<f64> = modes
-            .iter()
-            .map(|m| m["frequency_hz"].as_f64().unwrap())
-            .collect();
-        assert!(
-            f.windows(2).all(|w| w[0] <= w[1]),
-            "{list} not sorted: {f:?}"
-        );
+        let f: Vec<f64> = modes.iter().map(|m| m["frequency_hz"].as_f64().unwrap()).collect();
+        assert!(f.windows(2).all(|w| w[0] <= w[1]), "{list} not sorted: {f:?}");
         for m in modes {
             assert!(["forward", "backward"].contains(&m["whirl"].as_str().unwrap()));
             assert!(m["damping_ratio"].as_f64().unwrap() > 0.0);

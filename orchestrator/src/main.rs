@@ -2,9 +2,12 @@
 //!
 //! Exit codes: 0 success, 1 a run or I/O failed, 2 bad input (scenario, `--set`, arguments).
 
+mod compare;
 mod modes;
 mod output;
+mod robustness;
 mod run;
+mod setup;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -45,6 +48,38 @@ enum Command {
         /// Output directory (created if missing).
         #[arg(long)]
         out: PathBuf,
+        /// Run the controller library inside the plant's process (same A/B timing).
+        #[arg(long)]
+        in_process: bool,
+    },
+    /// Compare a passive and an active run: peak and RMS contact force, deflections, whirl.
+    Compare {
+        /// Output directory of the passive run.
+        passive: PathBuf,
+        /// Output directory of the active run.
+        active: PathBuf,
+        /// Where to write the comparison as JSON (default: ACTIVE/comparison.json).
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
+    /// The robustness map of RIG.md: F_u 10–40 N × μ 0.2–0.5, passive and active, judged by
+    /// the paper's criteria.
+    Robustness {
+        /// Passive scenario.
+        #[arg(long, default_value = "scenarios/passive-500rpm.toml")]
+        passive: PathBuf,
+        /// Active scenario.
+        #[arg(long, default_value = "scenarios/active-500rpm.toml")]
+        active: PathBuf,
+        /// Output directory: one run directory per point, and robustness.json.
+        #[arg(long)]
+        out: PathBuf,
+        /// Runs at once.
+        #[arg(long, default_value_t = 2)]
+        jobs: usize,
+        /// Override a value in both scenarios (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
     },
     /// Validate a scenario without running it.
     Check {
@@ -85,6 +120,12 @@ impl From<ScenarioError> for Failure {
     }
 }
 
+impl From<controller::ParameterError> for Failure {
+    fn from(e: controller::ParameterError) -> Self {
+        Failure::Input(e.to_string())
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match dispatch(cli.command) {
@@ -102,14 +143,31 @@ fn main() -> ExitCode {
 
 fn dispatch(command: Command) -> Result<(), Failure> {
     match command {
-        Command::Run { scenario, out } => {
+        Command::Run { scenario, out, in_process } => {
             let s = scenario.load()?;
-            run::run(&s, &scenario.scenario, &out)?;
+            let controller = setup::controller_config(&s)?;
+            if controller.is_some() && !in_process {
+                return Err(Failure::Input(
+                    "an active run needs a controller process, and the two-process co-simulation is not built yet: \
+                     run with --in-process"
+                        .into(),
+                ));
+            }
+            let metrics = run::run(&s, controller, &scenario.scenario, &out)?;
+            run::report(&s, &metrics, &out);
+        }
+        Command::Robustness { passive, active, out, jobs, overrides } => {
+            robustness::robustness(&passive, &active, &overrides, &out, jobs)?;
+        }
+        Command::Compare { passive, active, json } => {
+            let json = json.unwrap_or_else(|| active.join("comparison.json"));
+            compare::compare(&passive, &active, &json)?;
         }
         Command::Check { scenario, print } => {
             let s = scenario.load()?;
+            setup::controller_config(&s)?;
             if print {
-                print!("{}", s.to_toml());
+                print!("{}", setup::resolved(&s)?.to_toml());
             } else {
                 println!(
                     "ok: `{}` ({:?}), {} controller periods of {} s, {} plant steps each",
@@ -121,28 +179,15 @@ fn dispatch(command: Command) -> Result<(), Failure> {
                 );
             }
         }
-        Command::Modes {
-            scenario,
-            speeds,
-            max_hz,
-            json,
-        } => {
+        Command::Modes { scenario, speeds, max_hz, json } => {
             let s = scenario.load()?;
             if !(max_hz.is_finite() && max_hz > 0.0) {
-                return Err(Failure::Input(format!(
-                    "--max-hz = {max_hz}: must be a finite number > 0"
-                )));
+                return Err(Failure::Input(format!("--max-hz = {max_hz}: must be a finite number > 0")));
             }
             if let Some(bad) = speeds.iter().find(|v| !v.is_finite()) {
-                return Err(Failure::Input(format!(
-                    "--speeds contains {bad}: speeds must be finite rpm"
-                )));
+                return Err(Failure::Input(format!("--speeds contains {bad}: speeds must be finite rpm")));
             }
-            let speeds = if speeds.is_empty() {
-                vec![0.0, s.spin.speed_rpm]
-            } else {
-                speeds
-            };
+            let speeds = if speeds.is_empty() { vec![0.0, s.spin.speed_rpm] } else { speeds };
             modes::print(&s, &speeds, max_hz, json)?;
         }
     }

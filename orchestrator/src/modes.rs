@@ -43,11 +43,7 @@ fn modes_at(rotor: &ComplexRotor, speeds: &[f64], max_hz: f64) -> anyhow::Result
                     damping_ratio: m.damping_ratio,
                 })
                 .collect();
-            Ok(AtSpeed {
-                rpm,
-                spin_hz: rpm / 60.0,
-                modes,
-            })
+            Ok(AtSpeed { rpm, spin_hz: rpm / 60.0, modes })
         })
         .collect()
 }
@@ -70,18 +66,12 @@ pub fn print(s: &Scenario, speeds: &[f64], max_hz: f64, json: bool) -> anyhow::R
         println!("{}", serde_json::to_string_pretty(&report)?);
         return Ok(());
     }
-    for (title, list) in [
-        ("aux node free", &report.free),
-        ("aux node pinned", &report.pinned),
-    ] {
+    for (title, list) in [("aux node free", &report.free), ("aux node pinned", &report.pinned)] {
         for at in list {
             println!("{title}, {} rpm (spin {:.3} Hz):", at.rpm, at.spin_hz);
             println!("  {:>12}  {:>9}  {:>8}", "f [Hz]", "whirl", "ζ [-]");
             for m in &at.modes {
-                println!(
-                    "  {:>12.4}  {:>9}  {:>8.5}",
-                    m.frequency_hz, m.whirl, m.damping_ratio
-                );
+                println!("  {:>12.4}  {:>9}  {:>8.5}", m.frequency_hz, m.whirl, m.damping_ratio);
             }
         }
     }

@@ -8,7 +8,11 @@ use plant::run::Sample;
 
 /// Column header of `timeseries.csv`, units in the names. Row k: state at t_k, force over
 /// [t_k, t_k + ΔtC].
-pub const CSV_HEADER: &str = "t_s,rotor_x_m,rotor_y_m,ring_x_m,ring_y_m,shaft_max_deflection_m,contact_force_n,encoder_angle_rad,contact_iterations";
+/// The actuator columns are zero for a passive ring; `phase` is the controller's (0 inactive,
+/// 1 approach, 2 contact) and `command_*` is u_k, applied from t_{k+1}.
+pub const CSV_HEADER: &str =
+    "t_s,rotor_x_m,rotor_y_m,ring_x_m,ring_y_m,shaft_max_deflection_m,contact_force_n,stop_force_n,\
+encoder_angle_rad,coil_current_x_a,coil_current_y_a,command_x_a,command_y_a,phase,contact_iterations";
 
 /// Writes samples as CSV rows; floats in shortest round-trip form, so two identical runs give
 /// identical files.
@@ -27,9 +31,10 @@ impl TimeseriesWriter {
     /// Appends one row.
     pub fn write(&mut self, s: &Sample) -> std::io::Result<()> {
         let f = &s.frame;
+        let c = &s.command;
         writeln!(
             self.out,
-            "{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             f.t,
             f.rotor_x,
             f.rotor_y,
@@ -37,7 +42,13 @@ impl TimeseriesWriter {
             f.ring_y,
             s.shaft_deflection,
             s.contact_force,
+            s.stop_force,
             f.encoder_angle,
+            s.coil_current[0],
+            s.coil_current[1],
+            c.current_x,
+            c.current_y,
+            c.phase,
             s.contact_iterations
         )
     }

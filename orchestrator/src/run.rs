@@ -4,10 +4,12 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::Context;
+use controller::{ControllerConfig, ControllerState};
 use plant::metrics::{compute, MetricWindows, RunMetrics};
 use plant::rig::Rig;
-use plant::run::{run_passive, RunError, Sample};
+use plant::run::{run_closed_loop, RunError, Sample};
 use plant::scenario::Scenario;
+use protocol::ActuatorCommand;
 use serde::Serialize;
 
 use crate::output::{write_json, TimeseriesWriter};
@@ -43,16 +45,29 @@ struct Summary<'a> {
     performance: Performance,
 }
 
-/// Runs a scenario into `out`; the files hold everything recorded even if the run fails.
-pub fn run(s: &Scenario, scenario_file: &Path, out: &Path) -> anyhow::Result<()> {
-    std::fs::create_dir_all(out)
-        .with_context(|| format!("cannot create output directory {}", out.display()))?;
+/// Runs a scenario into `out`, with the controller in this process if there is one; the files
+/// hold everything recorded even if the run fails.
+pub fn run(
+    s: &Scenario,
+    controller: Option<ControllerConfig>,
+    scenario_file: &Path,
+    out: &Path,
+) -> anyhow::Result<RunMetrics> {
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create output directory {}", out.display()))?;
     let mut rig = Rig::new(s).context("cannot build the rig")?;
-    let mut csv = TimeseriesWriter::create(&out.join("timeseries.csv"))
-        .context("cannot create timeseries.csv")?;
+    let mut csv = TimeseriesWriter::create(&out.join("timeseries.csv")).context("cannot create timeseries.csv")?;
     let mut samples: Vec<Sample> = Vec::with_capacity(s.periods() as usize);
     let start = Instant::now();
-    let result = run_passive(&mut rig, s.periods(), |sample| {
+    let mut state = ControllerState::default();
+    let mut control = |frame: &protocol::SensorFrame| match &controller {
+        Some(config) => {
+            let (next, command, _) = config.step(&state, frame);
+            state = next;
+            command
+        }
+        None => ActuatorCommand { k: frame.k, ..Default::default() },
+    };
+    let result = run_closed_loop(&mut rig, s.periods(), &mut control, |sample| {
         samples.push(*sample);
         csv.write(sample)
     });
@@ -96,30 +111,27 @@ pub fn run(s: &Scenario, scenario_file: &Path, out: &Path) -> anyhow::Result<()>
     };
     write_json(&out.join("summary.json"), &summary)?;
     match result {
-        Ok(()) => {
-            let m = &summary.metrics;
-            println!(
-                "{}: whirl {} {:+.3} Hz ({:+.3}× spin), peak F_k {:.1} N, RMS {:.1} N, steady shaft deflection {:.3} mm; \
-                 {:.2} s wall, {:.1}× real time -> {}",
-                s.name,
-                m.whirl.direction,
-                m.whirl.frequency_hz,
-                m.whirl.ratio_to_spin.unwrap_or(f64::NAN),
-                m.contact.peak_force_n,
-                m.contact.rms_force_n,
-                m.deflection.shaft_steady_max_m * 1e3,
-                wall_s,
-                summary.performance.real_time_factor,
-                out.display()
-            );
-            Ok(())
-        }
+        Ok(()) => Ok(summary.metrics),
         Err(RunError::Step(e)) => {
-            Err(anyhow::Error::new(e)
-                .context(format!("run failed; records kept in {}", out.display())))
+            Err(anyhow::Error::new(e).context(format!("run failed; records kept in {}", out.display())))
         }
-        Err(RunError::Record(e)) => {
-            Err(anyhow::Error::new(e).context("cannot write timeseries.csv"))
-        }
+        Err(RunError::Record(e)) => Err(anyhow::Error::new(e).context("cannot write timeseries.csv")),
     }
+}
+
+/// The one-line report of a finished run.
+pub fn report(s: &Scenario, m: &RunMetrics, out: &Path) {
+    println!(
+                "{} ({:?}): whirl {} {:+.3} Hz ({:+.4}× spin), peak F_k {:.1} N, RMS {:.1} N, steady shaft deflection {:.3} mm \
+                 -> {}",
+        s.name,
+        s.mode,
+        m.whirl.direction,
+        m.whirl.frequency_hz,
+        m.whirl.ratio_to_spin.unwrap_or(f64::NAN),
+        m.contact.peak_force_n,
+        m.contact.rms_force_n,
+        m.deflection.shaft_steady_max_m * 1e3,
+        out.display()
+    );
 }

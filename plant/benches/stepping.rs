@@ -25,8 +25,7 @@ fn measure(label: &str, overrides: &[&str], warmup_steps: u64, steps: u64) {
         }
         ns = ns.min(start.elapsed().as_secs_f64() * 1e9 / (steps / 5) as f64);
     }
-    let contact = (rig.integrator.statistics().steps_with_laws - contact_before) as f64
-        / (5 * (steps / 5)) as f64;
+    let contact = (rig.integrator.statistics().steps_with_laws - contact_before) as f64 / (5 * (steps / 5)) as f64;
     println!(
         "{label:<42} {:>3} DOF  {ns:>8.1} ns/step  {:>6.1}x real time at 1e-5 s  (contact in {:.0} % of steps)",
         rig.integrator.q().len(),
@@ -39,25 +38,10 @@ fn main() {
     // Free flight: the unbalance response with the ring out of reach.
     let free = ["unbalance.t_on=0.0", "ring.clearance=0.015"];
     measure("free flight, Craig-Bampton 5 kHz", &free, 50_000, 200_000);
-    measure(
-        "free flight, Craig-Bampton 2 kHz",
-        &[free[0], free[1], "reduction.cutoff_hz=2000"],
-        50_000,
-        200_000,
-    );
-    measure(
-        "free flight, full FE",
-        &[free[0], free[1], "reduction.kind=\"full\""],
-        50_000,
-        100_000,
-    );
+    measure("free flight, Craig-Bampton 2 kHz", &[free[0], free[1], "reduction.cutoff_hz=2000"], 50_000, 200_000);
+    measure("free flight, full FE", &[free[0], free[1], "reduction.kind=\"full\""], 50_000, 100_000);
     // Persistent rub: the passive backward whirl from 0.5 s after onset.
     let rub = ["unbalance.t_on=0.0"];
     measure("passive rub, Craig-Bampton 5 kHz", &rub, 50_000, 200_000);
-    measure(
-        "passive rub, full FE",
-        &[rub[0], "reduction.kind=\"full\""],
-        50_000,
-        100_000,
-    );
+    measure("passive rub, full FE", &[rub[0], "reduction.kind=\"full\""], 50_000, 100_000);
 }

@@ -1,6 +1,7 @@
 //! The rubsim plant: an elastic rotor in an auxiliary-bearing ring, with rigid unilateral contact
 //! and Coulomb friction, integrated by Moreau–Jean time-stepping (DESIGN.md §3).
 
+pub mod actuator;
 pub mod contact;
 pub mod linalg;
 pub mod metrics;

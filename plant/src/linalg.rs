@@ -33,10 +33,7 @@ pub fn generalized_symmetric_eigen(k: &DMatrix<f64>, m: &DMatrix<f64>) -> Option
         eigenvalues.push(eig.eigenvalues[i]);
     }
     let vectors = l.transpose().solve_upper_triangular(&y)?;
-    Some(GeneralizedEigen {
-        eigenvalues,
-        vectors,
-    })
+    Some(GeneralizedEigen { eigenvalues, vectors })
 }
 
 /// The sub-matrix of `a` with the given rows and columns, in the given order.

@@ -66,6 +66,21 @@ pub struct WhirlMetrics {
     pub rms_amplitude_m: f64,
 }
 
+/// The ring and its controller (zero for a passive ring).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RingMetrics {
+    /// First period the controller was active [s] (null if never).
+    pub activated_s: Option<f64>,
+    /// First period in phase 2 (permanent contact) [s] (null if never).
+    pub contact_phase_s: Option<f64>,
+    /// Periods with an end-stop impulse [-].
+    pub stop_hit_periods: usize,
+    /// Peak end-stop force over a period [N].
+    pub peak_stop_force_n: f64,
+    /// Peak ring displacement |r_a| [m].
+    pub ring_peak_m: f64,
+}
+
 /// All metrics of a run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RunMetrics {
@@ -75,49 +90,32 @@ pub struct RunMetrics {
     pub deflection: DeflectionMetrics,
     /// Whirl.
     pub whirl: WhirlMetrics,
+    /// Ring and controller.
+    pub ring: RingMetrics,
 }
 
 /// Computes the metrics; samples need not reach t_end (a run that failed).
 pub fn compute(samples: &[Sample], w: &MetricWindows) -> RunMetrics {
     let window: Vec<&Sample> = samples.iter().filter(|s| s.frame.t >= w.t_on).collect();
     let steady_from = w.t_end - w.steady_window;
-    let steady: Vec<&Sample> = window
-        .iter()
-        .copied()
-        .filter(|s| s.frame.t >= steady_from)
-        .collect();
+    let steady: Vec<&Sample> = window.iter().copied().filter(|s| s.frame.t >= steady_from).collect();
     let max = |it: &mut dyn Iterator<Item = f64>| it.fold(0.0, f64::max);
     let aux = |s: &Sample| s.frame.rotor_x.hypot(s.frame.rotor_y);
     let count = window.len().max(1) as f64;
-    let first = window
-        .iter()
-        .position(|s| s.contact_force > w.contact_threshold);
+    let first = window.iter().position(|s| s.contact_force > w.contact_threshold);
     let first_contact_s = first.map(|i| window[i].frame.t);
     let first_contact_peak_force_n = first_contact_s.map(|t0| {
-        max(&mut window
-            .iter()
-            .filter(|s| s.frame.t < t0 + 0.02 && s.frame.t >= t0)
-            .map(|s| s.contact_force))
+        max(&mut window.iter().filter(|s| s.frame.t < t0 + 0.02 && s.frame.t >= t0).map(|s| s.contact_force))
     });
     let contact = ContactMetrics {
         peak_force_n: max(&mut window.iter().map(|s| s.contact_force)),
-        rms_force_n: (window
-            .iter()
-            .map(|s| s.contact_force * s.contact_force)
-            .sum::<f64>()
-            / count)
-            .sqrt(),
+        rms_force_n: (window.iter().map(|s| s.contact_force * s.contact_force).sum::<f64>() / count).sqrt(),
         steady_contact_fraction: if steady.is_empty() {
             0.0
         } else {
-            steady
-                .iter()
-                .filter(|s| s.contact_force > w.contact_threshold)
-                .count() as f64
-                / steady.len() as f64
+            steady.iter().filter(|s| s.contact_force > w.contact_threshold).count() as f64 / steady.len() as f64
         },
-        steady_mean_force_n: steady.iter().map(|s| s.contact_force).sum::<f64>()
-            / steady.len().max(1) as f64,
+        steady_mean_force_n: steady.iter().map(|s| s.contact_force).sum::<f64>() / steady.len().max(1) as f64,
         first_contact_s,
         first_contact_peak_force_n,
     };
@@ -127,31 +125,24 @@ pub fn compute(samples: &[Sample], w: &MetricWindows) -> RunMetrics {
         aux_peak_m: max(&mut window.iter().map(|s| aux(s))),
         aux_steady_max_m: max(&mut steady.iter().map(|s| aux(s))),
     };
-    let orbit: Vec<Complex<f64>> = steady
-        .iter()
-        .map(|s| Complex::new(s.frame.rotor_x, s.frame.rotor_y))
-        .collect();
-    let dt = if steady.len() > 1 {
-        steady[1].frame.t - steady[0].frame.t
-    } else {
-        0.0
-    };
+    let orbit: Vec<Complex<f64>> = steady.iter().map(|s| Complex::new(s.frame.rotor_x, s.frame.rotor_y)).collect();
+    let dt = if steady.len() > 1 { steady[1].frame.t - steady[0].frame.t } else { 0.0 };
     let whirl = whirl(&orbit, dt, w);
-    RunMetrics {
-        contact,
-        deflection,
-        whirl,
-    }
+    let first_phase = |code: u64| samples.iter().find(|s| s.command.phase >= code).map(|s| s.frame.t);
+    let ring = RingMetrics {
+        activated_s: first_phase(1),
+        contact_phase_s: first_phase(2),
+        stop_hit_periods: samples.iter().filter(|s| s.stop_force > 0.0).count(),
+        peak_stop_force_n: max(&mut samples.iter().map(|s| s.stop_force)),
+        ring_peak_m: max(&mut samples.iter().map(|s| s.frame.ring_x.hypot(s.frame.ring_y))),
+    };
+    RunMetrics { contact, deflection, whirl, ring }
 }
 
 /// The dominant signed frequency of a complex orbit sampled at `dt`.
 fn whirl(orbit: &[Complex<f64>], dt: f64, w: &MetricWindows) -> WhirlMetrics {
-    let none = |rms| WhirlMetrics {
-        direction: "none".into(),
-        frequency_hz: 0.0,
-        ratio_to_spin: None,
-        rms_amplitude_m: rms,
-    };
+    let none =
+        |rms| WhirlMetrics { direction: "none".into(), frequency_hz: 0.0, ratio_to_spin: None, rms_amplitude_m: rms };
     if orbit.len() < 16 || dt <= 0.0 {
         return none(0.0);
     }
@@ -163,11 +154,7 @@ fn whirl(orbit: &[Complex<f64>], dt: f64, w: &MetricWindows) -> WhirlMetrics {
         return none(rms);
     }
     let frequency_hz = dominant_frequency(&centred, dt);
-    let direction = if frequency_hz > 0.0 {
-        "forward"
-    } else {
-        "backward"
-    };
+    let direction = if frequency_hz > 0.0 { "forward" } else { "backward" };
     WhirlMetrics {
         direction: direction.into(),
         frequency_hz,
@@ -188,18 +175,10 @@ pub fn dominant_frequency(signal: &[Complex<f64>], dt: f64) -> f64 {
     let padded_len = (8 * n).next_power_of_two();
     let mut buffer = windowed.clone();
     buffer.resize(padded_len, Complex::new(0.0, 0.0));
-    FftPlanner::new()
-        .plan_fft_forward(padded_len)
-        .process(&mut buffer);
-    let peak = (0..padded_len)
-        .max_by(|&a, &b| buffer[a].norm_sqr().total_cmp(&buffer[b].norm_sqr()))
-        .unwrap_or(0);
+    FftPlanner::new().plan_fft_forward(padded_len).process(&mut buffer);
+    let peak = (0..padded_len).max_by(|&a, &b| buffer[a].norm_sqr().total_cmp(&buffer[b].norm_sqr())).unwrap_or(0);
     let df = 1.0 / (padded_len as f64 * dt);
-    let signed_bin = if peak > padded_len / 2 {
-        peak as f64 - padded_len as f64
-    } else {
-        peak as f64
-    };
+    let signed_bin = if peak > padded_len / 2 { peak as f64 - padded_len as f64 } else { peak as f64 };
     let magnitude = |f: f64| {
         let step = Complex::from_polar(1.0, -std::f64::consts::TAU * f * dt);
         let mut phasor = Complex::new(1.0, 0.0);

@@ -2,24 +2,25 @@
 //! system, the unbalance, the spin and the rotor–ring contact.
 //!
 //! Plant DOFs: the reduced rotor coordinates, then the ring's x_a, y_a. The passive ring is held
-//! by its stiff mount (k_fix, c_fix) at the origin.
+//! by its stiff mount (k_fix, c_fix) at the origin; the active ring sits on its return springs
+//! k_c, moved by the electromagnets, with guidance friction and end stops as set-valued links.
+//! Links: 0 the rotor–ring contact, then (active) guidance x, y and the stops +x, −x, +y, −y.
 
 use nalgebra::{DMatrix, DVector};
-use protocol::SensorFrame;
+use protocol::{ActuatorCommand, SensorFrame};
 
+use crate::actuator::{ActuatorParameters, Coils};
 use crate::contact::SolverParameters;
+use crate::contact::{LinearContact, LinearFriction, SparseRow};
 use crate::contact::{Link, RingContact};
 use crate::linalg::block_diagonal;
 use crate::rotor::reduction::ReductionError;
 use crate::rotor::{
-    dof, Bearing, Disc, ReducedRotor, Reduction, RotorDamping, RotorDefinition, RotorError,
-    RotorModel, ShaftSection,
+    dof, Bearing, Disc, ReducedRotor, Reduction, RotorDamping, RotorDefinition, RotorError, RotorModel, ShaftSection,
 };
-use crate::scenario::{DampingKind, ReductionKind, Scenario};
+use crate::scenario::{Actuator, DampingKind, Mode, ReductionKind, Scenario};
 use crate::spin::SpinSchedule;
-use crate::timestepping::{
-    Excitation, LinearSystem, MoreauJean, StepError, TimeSteppingParameters,
-};
+use crate::timestepping::{Excitation, LinearSystem, MoreauJean, StepError, TimeSteppingParameters};
 
 /// rpm → rad/s.
 pub fn rpm_to_rad_per_s(rpm: f64) -> f64 {
@@ -60,21 +61,10 @@ pub fn rotor_definition(s: &Scenario, pinned_nodes: Vec<usize>) -> RotorDefiniti
             }
         })
         .collect();
-    let bearings = s
-        .bearings
-        .iter()
-        .map(|b| Bearing {
-            node: node(b.z),
-            stiffness: b.stiffness,
-            damping: b.damping,
-        })
-        .collect();
+    let bearings =
+        s.bearings.iter().map(|b| Bearing { node: node(b.z), stiffness: b.stiffness, damping: b.damping }).collect();
     RotorDefinition {
-        section: ShaftSection {
-            youngs_modulus: sh.youngs_modulus,
-            density: sh.density,
-            diameter: sh.diameter,
-        },
+        section: ShaftSection { youngs_modulus: sh.youngs_modulus, density: sh.density, diameter: sh.diameter },
         length: sh.length,
         elements: sh.elements,
         rotary_inertia: sh.rotary_inertia,
@@ -83,13 +73,8 @@ pub fn rotor_definition(s: &Scenario, pinned_nodes: Vec<usize>) -> RotorDefiniti
         bearings,
         pinned_nodes,
         damping: match s.damping.kind {
-            DampingKind::Modal => RotorDamping::Modal {
-                ratio: s.damping.ratio,
-            },
-            DampingKind::Rayleigh => RotorDamping::Rayleigh {
-                alpha: s.damping.alpha,
-                beta: s.damping.beta,
-            },
+            DampingKind::Modal => RotorDamping::Modal { ratio: s.damping.ratio },
+            DampingKind::Rayleigh => RotorDamping::Rayleigh { alpha: s.damping.alpha, beta: s.damping.beta },
         },
     }
 }
@@ -99,13 +84,7 @@ pub fn spin_schedule(s: &Scenario) -> SpinSchedule {
     if s.spin.profile.is_empty() {
         SpinSchedule::Constant(rpm_to_rad_per_s(s.spin.speed_rpm))
     } else {
-        SpinSchedule::Profile(
-            s.spin
-                .profile
-                .iter()
-                .map(|p| (p[0], rpm_to_rad_per_s(p[1])))
-                .collect(),
-        )
+        SpinSchedule::Profile(s.spin.profile.iter().map(|p| (p[0], rpm_to_rad_per_s(p[1]))).collect())
     }
 }
 
@@ -130,55 +109,88 @@ pub struct Rig {
     steps_per_period: u64,
     /// ΔtC [s].
     dt_controller: f64,
+    /// The actuators' force law (active mode only).
+    actuator: Option<ActuatorParameters>,
+    /// The coil currents and the command they follow.
+    pub coils: Coils,
+}
+
+/// What one controller period of plant steps produced.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PeriodResult {
+    /// Σ of the rotor–ring normal impulses [N s].
+    pub contact_impulse: f64,
+    /// Σ of the end-stop impulses [N s].
+    pub stop_impulse: f64,
+    /// Largest number of prox iterations in a step.
+    pub max_iterations: usize,
+}
+
+/// The active ring's guidance friction (x, y) and end stops (±x, ±y) as links.
+fn ring_guidance_links(a: &Actuator, ring: (usize, usize)) -> Vec<Box<dyn Link>> {
+    let mut links: Vec<Box<dyn Link>> = Vec::new();
+    for (axis, dof) in [("x", ring.0), ("y", ring.1)] {
+        links.push(Box::new(LinearFriction {
+            name: format!("guidance-{axis}"),
+            row: SparseRow::new(&[(dof, 1.0)]),
+            force_limit: a.guidance_friction,
+        }));
+    }
+    for (axis, dof) in [("x", ring.0), ("y", ring.1)] {
+        for (side, sign) in [("+", -1.0), ("-", 1.0)] {
+            // g = stroke ∓ x ≥ 0.
+            links.push(Box::new(LinearContact {
+                name: format!("stop{side}{axis}"),
+                normal: SparseRow::new(&[(dof, sign)]),
+                gap_offset: a.stroke,
+                tangent: None,
+                mu: 0.0,
+                restitution: a.stop_restitution,
+            }));
+        }
+    }
+    links
 }
 
 impl Rig {
     /// Index of the rotor–ring contact among the integrator's links.
     pub const CONTACT_LINK: usize = 0;
+    /// Index of the first end stop among the links (active mode: after the two guidances).
+    pub const FIRST_STOP_LINK: usize = 3;
 
     /// Builds the rig of a validated scenario.
     pub fn new(s: &Scenario) -> Result<Self, RigError> {
         let def = rotor_definition(s, Vec::new());
         let rotor = def.assemble()?;
-        let aux = def
-            .disc(&s.ring.disc)
-            .expect("validated: the ring disc exists")
-            .clone();
+        let aux = def.disc(&s.ring.disc).expect("validated: the ring disc exists").clone();
         let reduction = match s.reduction.kind {
             ReductionKind::Full => Reduction::Full,
-            ReductionKind::CraigBampton => Reduction::CraigBampton {
-                cutoff_hz: s.reduction.cutoff_hz,
-            },
+            ReductionKind::CraigBampton => Reduction::CraigBampton { cutoff_hz: s.reduction.cutoff_hz },
         };
         let reduced = ReducedRotor::new(&rotor, aux.node, reduction)?;
         let r = reduced.dofs();
-        let ring_mass = DMatrix::identity(2, 2) * s.ring.mass;
+        // Passive: the stiff mount. Active: the return springs; the guidance has only Coulomb
+        // friction (a link below), no viscous damping.
+        let (ring_stiffness, ring_damping) = match s.mode {
+            Mode::Passive => (s.ring.mount_stiffness, s.ring.mount_damping),
+            Mode::Active => (s.actuator.return_stiffness, 0.0),
+        };
+        let eye = DMatrix::identity(2, 2);
         let system = LinearSystem {
-            mass: block_diagonal(&[&reduced.mass, &ring_mass]),
-            damping: block_diagonal(&[
-                &reduced.damping,
-                &(DMatrix::identity(2, 2) * s.ring.mount_damping),
-            ]),
+            mass: block_diagonal(&[&reduced.mass, &(&eye * s.ring.mass)]),
+            damping: block_diagonal(&[&reduced.damping, &(&eye * ring_damping)]),
             gyroscopic: block_diagonal(&[&reduced.gyroscopic, &DMatrix::zeros(2, 2)]),
-            stiffness: block_diagonal(&[
-                &reduced.stiffness,
-                &(DMatrix::identity(2, 2) * s.ring.mount_stiffness),
-            ]),
+            stiffness: block_diagonal(&[&reduced.stiffness, &(&eye * ring_stiffness)]),
         };
         let n = r + 2;
         let rotor_dofs = (reduced.boundary_x, reduced.boundary_y);
         let ring_dofs = (r, r + 1);
         // Unbalance: a unit force on u (v) of the mb node is row u (v) of the basis in plant DOFs.
-        let mb = def
-            .disc(&s.unbalance.disc)
-            .expect("validated: the unbalance disc exists");
+        let mb = def.disc(&s.unbalance.disc).expect("validated: the unbalance disc exists");
         let direction = |local: usize| {
-            let free = rotor
-                .free_index(mb.node, local)
-                .expect("the unbalance node is not pinned");
+            let free = rotor.free_index(mb.node, local).expect("the unbalance node is not pinned");
             let mut f = DVector::zeros(n);
-            f.rows_mut(0, r)
-                .copy_from(&reduced.basis.row(free).transpose());
+            f.rows_mut(0, r).copy_from(&reduced.basis.row(free).transpose());
             f
         };
         let unbalance = Excitation::Rotating {
@@ -197,7 +209,19 @@ impl Rig {
             mu: s.contact.mu,
             restitution: s.contact.restitution,
         };
-        let links: Vec<Box<dyn Link>> = vec![Box::new(contact)];
+        let mut links: Vec<Box<dyn Link>> = vec![Box::new(contact)];
+        let actuator = match s.mode {
+            Mode::Passive => None,
+            Mode::Active => {
+                links.extend(ring_guidance_links(&s.actuator, ring_dofs));
+                Some(ActuatorParameters {
+                    air_gap: s.actuator.air_gap,
+                    bias_current: s.actuator.bias_current,
+                    force_constant: s.actuator.force_constant,
+                    amplifier_time_constant: s.actuator.amplifier_time_constant,
+                })
+            }
+        };
         let params = TimeSteppingParameters {
             dt: s.timing.dt_plant,
             gap_tolerance: s.solver.gap_tolerance,
@@ -213,10 +237,7 @@ impl Rig {
         let integrator = MoreauJean::new(params, system, vec![unbalance], links, spin_schedule(s))?;
         let mut rows = Vec::new();
         for node in 0..def.nodes() {
-            if let (Some(u), Some(v)) = (
-                rotor.free_index(node, dof::U),
-                rotor.free_index(node, dof::V),
-            ) {
+            if let (Some(u), Some(v)) = (rotor.free_index(node, dof::U), rotor.free_index(node, dof::V)) {
                 rows.push(u);
                 rows.push(v);
             }
@@ -237,12 +258,61 @@ impl Rig {
             node_translations,
             steps_per_period: s.steps_per_period(),
             dt_controller: s.timing.dt_controller,
+            actuator,
+            coils: Coils::default(),
         })
     }
 
     /// Plant steps per controller period N.
     pub fn steps_per_period(&self) -> u64 {
         self.steps_per_period
+    }
+
+    /// ΔtC [s].
+    pub fn dt_controller(&self) -> f64 {
+        self.dt_controller
+    }
+
+    /// Synchronisation B: the command to hold over the coming period (ignored without actuators).
+    pub fn apply(&mut self, command: &ActuatorCommand) {
+        self.coils.command = [command.current_x, command.current_y];
+    }
+
+    /// Integrates one controller period, N plant steps, with the command held. The actuator
+    /// forces are taken explicitly at the step's midpoint position and midpoint coil current;
+    /// the currents then advance exactly over the step.
+    pub fn step_period(&mut self) -> Result<PeriodResult, StepError> {
+        let mut result = PeriodResult::default();
+        let dt = self.integrator.parameters().dt;
+        let (ring_x, ring_y) = self.ring_dofs;
+        for _ in 0..self.steps_per_period {
+            let iterations_before = self.integrator.statistics().iterations;
+            match self.actuator {
+                None => self.integrator.step()?,
+                Some(act) => {
+                    let coils = &mut self.coils;
+                    let mid = [
+                        act.advance_current(coils.current[0], coils.command[0], 0.5 * dt),
+                        act.advance_current(coils.current[1], coils.command[1], 0.5 * dt),
+                    ];
+                    self.integrator.step_with(&mut |_, q, _, out| {
+                        out.push((ring_x, act.force(mid[0], q[ring_x])));
+                        out.push((ring_y, act.force(mid[1], q[ring_y])));
+                    })?;
+                    for axis in 0..2 {
+                        coils.current[axis] = act.advance_current(coils.current[axis], coils.command[axis], dt);
+                    }
+                }
+            }
+            let impulses = self.integrator.link_impulses();
+            result.contact_impulse += impulses[Self::CONTACT_LINK].impulse[0];
+            if self.actuator.is_some() {
+                result.stop_impulse += impulses[Self::FIRST_STOP_LINK..].iter().map(|l| l.impulse[0]).sum::<f64>();
+            }
+            let iterations = (self.integrator.statistics().iterations - iterations_before) as usize;
+            result.max_iterations = result.max_iterations.max(iterations);
+        }
+        Ok(result)
     }
 
     /// The sensor frame of period k at the current state, stamped t_k = k·ΔtC (DESIGN.md §5:
@@ -266,28 +336,14 @@ impl Rig {
         let u = self.rotor.free_index(node, dof::U)?;
         let v = self.rotor.free_index(node, dof::V)?;
         let q = &self.integrator.q()[..self.reduced.dofs()];
-        let row = |i: usize| {
-            self.reduced
-                .basis
-                .row(i)
-                .iter()
-                .zip(q)
-                .fold(0.0, |s, (b, x)| s + b * x)
-        };
+        let row = |i: usize| self.reduced.basis.row(i).iter().zip(q).fold(0.0, |s, (b, x)| s + b * x);
         Some((row(u), row(v)))
     }
 
     /// Largest lateral deflection |r| over the shaft's nodes at the current state [m].
     pub fn largest_deflection(&mut self) -> f64 {
         self.translations.fill(0.0);
-        crate::linalg::gemv_acc(
-            &mut self.translations,
-            &self.node_translations,
-            self.integrator.q(),
-        );
-        self.translations
-            .chunks_exact(2)
-            .map(|p| p[0].hypot(p[1]))
-            .fold(0.0, f64::max)
+        crate::linalg::gemv_acc(&mut self.translations, &self.node_translations, self.integrator.q());
+        self.translations.chunks_exact(2).map(|p| p[0].hypot(p[1])).fold(0.0, f64::max)
     }
 }

@@ -68,9 +68,7 @@ mod tests {
         let n = 200_000;
         let t_end = 2.5;
         let h = t_end / n as f64;
-        let numeric: f64 = (0..n)
-            .map(|i| 0.5 * h * (s.omega(i as f64 * h) + s.omega((i + 1) as f64 * h)))
-            .sum();
+        let numeric: f64 = (0..n).map(|i| 0.5 * h * (s.omega(i as f64 * h) + s.omega((i + 1) as f64 * h))).sum();
         assert!((s.angle(t_end) - numeric).abs() < 1e-9 * numeric);
         assert_eq!(s.omega(1.0), 20.0);
         assert_eq!(SpinSchedule::Constant(3.0).angle(2.0), 6.0);

@@ -85,12 +85,7 @@ pub struct TimeSteppingParameters {
 
 impl Default for TimeSteppingParameters {
     fn default() -> Self {
-        Self {
-            dt: 1e-5,
-            gap_tolerance: 1e-8,
-            projection: true,
-            solver: SolverParameters::default(),
-        }
+        Self { dt: 1e-5, gap_tolerance: 1e-8, projection: true, solver: SolverParameters::default() }
     }
 }
 
@@ -101,14 +96,7 @@ pub enum StepError {
         "contact solver did not converge at t = {time} s (step {step}) on link `{link}`: {iterations} iterations, \
          relative velocity {velocity:.3e} m/s, impulse {impulse:.3e} N s"
     )]
-    NotConverged {
-        time: f64,
-        step: u64,
-        link: String,
-        iterations: usize,
-        velocity: f64,
-        impulse: f64,
-    },
+    NotConverged { time: f64, step: u64, link: String, iterations: usize, velocity: f64, impulse: f64 },
     #[error("the iteration matrix S = M + ΔtD/2 + Δt²K/4 is singular at Ω = {omega} rad/s")]
     SingularIteration { omega: f64 },
     #[error("the mass matrix is not positive definite")]
@@ -169,6 +157,7 @@ pub struct MoreauJean {
     step: u64,
     stats: Statistics,
     // Scratch, sized once.
+    nonlinear: Vec<(usize, f64)>,
     qu: Vec<f64>,
     u_free: Vec<f64>,
     results: Vec<LinkImpulse>,
@@ -190,12 +179,7 @@ impl MoreauJean {
         spin: SpinSchedule,
     ) -> Result<Self, StepError> {
         let n = system.dofs();
-        let mass_inv = system
-            .mass
-            .clone()
-            .cholesky()
-            .ok_or(StepError::MassNotDefinite)?
-            .inverse();
+        let mass_inv = system.mass.clone().cholesky().ok_or(StepError::MassNotDefinite)?.inverse();
         let omega = spin.omega(0.5 * params.dt);
         let ops = build_operators(&system, &excitations, params.dt, omega)?;
         let max_rows = 2 * links.len();
@@ -212,6 +196,7 @@ impl MoreauJean {
             t0: 0.0,
             step: 0,
             stats: Statistics::default(),
+            nonlinear: Vec::with_capacity(n),
             qu: vec![0.0; 2 * n],
             u_free: vec![0.0; n],
             results: vec![LinkImpulse::default(); links.len()],
@@ -286,6 +271,15 @@ impl MoreauJean {
 
     /// One step of ΔtS from t_n to t_{n+1}.
     pub fn step(&mut self) -> Result<(), StepError> {
+        self.step_with(&mut |_, _, _, _| {})
+    }
+
+    /// One step with extra smooth forces taken explicitly (DESIGN.md §3.4 step 2: the actuators):
+    /// `forces(t_M, q_M, u_n, out)` pushes (DOF, generalised force) pairs.
+    pub fn step_with(
+        &mut self,
+        forces: &mut dyn FnMut(f64, &[f64], &[f64], &mut Vec<(usize, f64)>),
+    ) -> Result<(), StepError> {
         let dt = self.params.dt;
         let n = self.q.len();
         let t_n = self.time();
@@ -310,24 +304,20 @@ impl MoreauJean {
                     axpy(&mut self.u_free, 1.0, &self.ops.input_response[k]);
                     k += 1;
                 }
-                Excitation::Rotating {
-                    amplitude,
-                    phase,
-                    t_on,
-                    ..
-                } => {
+                Excitation::Rotating { amplitude, phase, t_on, .. } => {
                     if t_m >= *t_on {
                         let (s, c) = (phi + phase).sin_cos();
                         axpy(&mut self.u_free, amplitude * c, &self.ops.input_response[k]);
-                        axpy(
-                            &mut self.u_free,
-                            amplitude * s,
-                            &self.ops.input_response[k + 1],
-                        );
+                        axpy(&mut self.u_free, amplitude * s, &self.ops.input_response[k + 1]);
                     }
                     k += 2;
                 }
             }
+        }
+        self.nonlinear.clear();
+        forces(t_m, &self.qu[..n], &self.u, &mut self.nonlinear);
+        for &(d, f) in &self.nonlinear {
+            axpy_slice(&mut self.u_free, dt * f, &self.ops.s_inv.as_slice()[d * n..(d + 1) * n]);
         }
         // 3.–4. Active set at the midpoint, Delassus problem, prox solver.
         self.solve_laws(omega, t_n)?;
@@ -349,10 +339,7 @@ impl MoreauJean {
         self.step += 1;
         self.stats.steps += 1;
         if !self.q.iter().chain(&self.u).all(|x| x.is_finite()) {
-            return Err(StepError::NotFinite {
-                time: self.time(),
-                step: self.step,
-            });
+            return Err(StepError::NotFinite { time: self.time(), step: self.step });
         }
         Ok(())
     }
@@ -363,10 +350,7 @@ impl MoreauJean {
         self.laws.clear();
         self.rows.clear();
         self.rheonomic.clear();
-        let input = LinkInput {
-            q: &self.qu[..n],
-            spin: omega,
-        };
+        let input = LinkInput { q: &self.qu[..n], spin: omega };
         for (index, link) in self.links.iter().enumerate() {
             let c = link.constraint(&input);
             let closed = c.gap.is_none_or(|g| g <= self.params.gap_tolerance);
@@ -380,10 +364,7 @@ impl MoreauJean {
                 self.rheonomic.push(c.rheonomic[r]);
             }
             self.active_links.push(index);
-            self.laws.push(ActiveLaw {
-                law: c.law,
-                first_row,
-            });
+            self.laws.push(ActiveLaw { law: c.law, first_row });
         }
         let m = self.rows.len();
         if m == 0 {
@@ -413,9 +394,7 @@ impl MoreauJean {
                 self.problem.impulse[law.first_row + r] = self.results[index].impulse[r];
             }
         }
-        let solved = self
-            .problem
-            .solve(&self.laws, self.params.dt, &self.params.solver);
+        let solved = self.problem.solve(&self.laws, self.params.dt, &self.params.solver);
         match solved {
             Ok(iterations) => {
                 self.stats.iterations += iterations as u64;
@@ -437,10 +416,7 @@ impl MoreauJean {
             for (r, value) in impulse.iter_mut().enumerate().take(law.law.rows()) {
                 *value = self.problem.impulse[law.first_row + r];
             }
-            self.results[index] = LinkImpulse {
-                active: true,
-                impulse,
-            };
+            self.results[index] = LinkImpulse { active: true, impulse };
         }
         Ok(())
     }
@@ -452,10 +428,7 @@ impl MoreauJean {
         for _sweep in 0..3 {
             let mut any = false;
             for link in &self.links {
-                let c = link.constraint(&LinkInput {
-                    q: &self.q,
-                    spin: omega,
-                });
+                let c = link.constraint(&LinkInput { q: &self.q, spin: omega });
                 let Some(gap) = c.gap.filter(|&g| g < 0.0) else {
                     continue;
                 };
@@ -463,11 +436,7 @@ impl MoreauJean {
                 // M⁻¹ w into u_free (free again after step 5).
                 self.u_free.fill(0.0);
                 for (d, coeff) in w.entries() {
-                    axpy_slice(
-                        &mut self.u_free,
-                        coeff,
-                        &self.mass_inv.as_slice()[d * n..(d + 1) * n],
-                    );
+                    axpy_slice(&mut self.u_free, coeff, &self.mass_inv.as_slice()[d * n..(d + 1) * n]);
                 }
                 let weight = w.dot(&self.u_free);
                 axpy_slice(&mut self.q, -gap / weight, &self.u_free);
@@ -504,10 +473,7 @@ fn build_operators(
     let n = system.dofs();
     let d = &system.damping + &system.gyroscopic * omega;
     let s = &system.mass + &d * (0.5 * dt) + &system.stiffness * (0.25 * dt * dt);
-    let s_inv = s
-        .lu()
-        .try_inverse()
-        .ok_or(StepError::SingularIteration { omega })?;
+    let s_inv = s.lu().try_inverse().ok_or(StepError::SingularIteration { omega })?;
     let mut kd = DMatrix::zeros(n, 2 * n);
     kd.view_mut((0, 0), (n, n)).copy_from(&system.stiffness);
     kd.view_mut((0, n), (n, n)).copy_from(&d);
@@ -522,10 +488,5 @@ fn build_operators(
             }
         }
     }
-    Ok(Operators {
-        omega,
-        s_inv,
-        free_map,
-        input_response,
-    })
+    Ok(Operators { omega, s_inv, free_map, input_response })
 }

@@ -9,10 +9,7 @@ use rubsim_plant::timestepping::{Excitation, LinearSystem, MoreauJean, TimeStepp
 const G: f64 = 9.81;
 
 fn params(dt: f64) -> TimeSteppingParameters {
-    TimeSteppingParameters {
-        dt,
-        ..Default::default()
-    }
+    TimeSteppingParameters { dt, ..Default::default() }
 }
 
 fn gravity(n: usize, dof: usize, mass: f64) -> Excitation {
@@ -64,18 +61,12 @@ fn bouncing_ball_impact_times_and_rest() {
         }
         // One step of detection plus O(Δt) per flight, accumulating over the impacts.
         let tolerance = (n as f64 + 2.0) * dt;
-        assert!(
-            (t - expected).abs() < tolerance,
-            "impact {n}: {t} vs {expected}"
-        );
+        assert!((t - expected).abs() < tolerance, "impact {n}: {t} vs {expected}");
     }
     // Zeno point T∞; the restitution ramp below 1 cm/s ends the bouncing slightly earlier.
     let t_inf = t1 * (1.0 + eps) / (1.0 - eps);
     let last = *impacts.last().unwrap();
-    assert!(
-        last < t_inf + 3.0 * dt && last > t_inf - 0.01,
-        "last impact {last} vs T∞ = {t_inf}"
-    );
+    assert!(last < t_inf + 3.0 * dt && last > t_inf - 0.01, "last impact {last} vs T∞ = {t_inf}");
     // Then exactly at rest on the floor.
     assert!(sim.u()[1].abs() < 1e-12, "v = {}", sim.u()[1]);
     // The last, ramped-out bounce leaves it within the gap tolerance; there it stays.
@@ -113,10 +104,7 @@ fn sliding_block_stops_then_stays_exactly_at_rest() {
     }
     let (t_s, x_s) = stop.expect("the block stopped");
     assert!((t_s - v0 / (mu * G)).abs() < 2.0 * dt, "stop time {t_s}");
-    assert!(
-        (x_s - v0 * v0 / (2.0 * mu * G)).abs() < 1e-3 * x_s,
-        "distance {x_s}"
-    );
+    assert!((x_s - v0 * v0 / (2.0 * mu * G)).abs() < 1e-3 * x_s, "distance {x_s}");
     assert_eq!(sim.q()[0], x_s);
 }
 
@@ -125,19 +113,9 @@ fn guidance_friction_stops_a_block_like_a_contact_does() {
     // The same deceleration from a bilateral friction law with bound μmg, without a floor.
     let (v0, mu, dt) = (2.0, 0.3, 1e-4);
     let system = LinearSystem::with_mass(&[1.0]);
-    let link = LinearFriction {
-        name: "guidance".into(),
-        row: SparseRow::new(&[(0, 1.0)]),
-        force_limit: mu * G,
-    };
-    let mut sim = MoreauJean::new(
-        params(dt),
-        system,
-        vec![],
-        vec![Box::new(link)],
-        SpinSchedule::Constant(0.0),
-    )
-    .unwrap();
+    let link = LinearFriction { name: "guidance".into(), row: SparseRow::new(&[(0, 1.0)]), force_limit: mu * G };
+    let mut sim =
+        MoreauJean::new(params(dt), system, vec![], vec![Box::new(link)], SpinSchedule::Constant(0.0)).unwrap();
     sim.set_state(0.0, &[0.0], &[v0]);
     while sim.u()[0] != 0.0 {
         sim.step().unwrap();
@@ -175,20 +153,9 @@ fn spinning_disc_dropped_on_a_rough_floor_slips_then_rolls() {
     }
     let expected = radius * omega0 / (3.0 * mu * G);
     let t_star = t_star.expect("the disc started rolling");
-    assert!(
-        (t_star - expected).abs() < 2.0 * dt,
-        "t* {t_star} vs {expected}"
-    );
-    assert!(
-        (sim.u()[0] - radius * omega0 / 3.0).abs() < 1e-9,
-        "v = {}",
-        sim.u()[0]
-    );
-    assert!(
-        (sim.u()[2] + omega0 / 3.0).abs() < 1e-8,
-        "ω = {}",
-        sim.u()[2]
-    );
+    assert!((t_star - expected).abs() < 2.0 * dt, "t* {t_star} vs {expected}");
+    assert!((sim.u()[0] - radius * omega0 / 3.0).abs() < 1e-9, "v = {}", sim.u()[0]);
+    assert!((sim.u()[2] + omega0 / 3.0).abs() < 1e-8, "ω = {}", sim.u()[2]);
 }
 
 #[test]
@@ -218,22 +185,11 @@ fn mass_on_a_belt_settles_into_stick_slip_about_x0() {
             v_hi = v_hi.max(sim.u()[0]);
         }
     }
-    assert!(
-        (lo - (x0 - amplitude)).abs() < 2e-5,
-        "min {lo} vs {}",
-        x0 - amplitude
-    );
-    assert!(
-        (hi - (x0 + amplitude)).abs() < 2e-5,
-        "max {hi} vs {}",
-        x0 + amplitude
-    );
+    assert!((lo - (x0 - amplitude)).abs() < 2e-5, "min {lo} vs {}", x0 - amplitude);
+    assert!((hi - (x0 + amplitude)).abs() < 2e-5, "max {hi} vs {}", x0 + amplitude);
     // v ∈ [−v_b, v_b], grazing the belt speed once per period (friction never drives the mass
     // faster than the belt).
-    assert!(
-        v_hi <= v_belt + 1e-12 && v_hi > v_belt * (1.0 - 1e-3),
-        "max v {v_hi}"
-    );
+    assert!(v_hi <= v_belt + 1e-12 && v_hi > v_belt * (1.0 - 1e-3), "max v {v_hi}");
     assert!((v_lo + v_belt).abs() < 1e-3 * v_belt, "min v {v_lo}");
 }
 
@@ -268,11 +224,7 @@ fn fixed_ring(delta: f64, radius: f64, mu: f64) -> Box<dyn Link> {
 
 #[test]
 fn jeffcott_synchronous_full_annular_rub_force() {
-    let rotor = Jeffcott {
-        m: 1.0,
-        k: 1e4,
-        c: 10.0,
-    };
+    let rotor = Jeffcott { m: 1.0, k: 1e4, c: 10.0 };
     let (omega, e, delta, mu, dt) = (80.0, 1e-3, 1e-3, 0.1, 1e-4);
     let force = rotor.m * e * omega * omega;
     let unbalance = Excitation::Rotating {
@@ -302,25 +254,16 @@ fn jeffcott_synchronous_full_annular_rub_force() {
     }
     let stiff = rotor.k - rotor.m * omega * omega;
     let closed_form = (-delta * (stiff + mu * rotor.c * omega)
-        + ((1.0 + mu * mu) * force * force
-            - delta * delta * (mu * stiff - rotor.c * omega).powi(2))
-        .sqrt())
+        + ((1.0 + mu * mu) * force * force - delta * delta * (mu * stiff - rotor.c * omega).powi(2)).sqrt())
         / (1.0 + mu * mu);
     let mean = sum / count as f64;
     assert!(min_force > 0.0, "contact was lost");
-    assert!(
-        (mean - closed_form).abs() < 0.01 * closed_form,
-        "F_N {mean} vs {closed_form}"
-    );
+    assert!((mean - closed_form).abs() < 0.01 * closed_form, "F_N {mean} vs {closed_form}");
 }
 
 #[test]
 fn jeffcott_rolling_backward_whirl_frequency_and_force() {
-    let rotor = Jeffcott {
-        m: 1.0,
-        k: 1e4,
-        c: 1.0,
-    };
+    let rotor = Jeffcott { m: 1.0, k: 1e4, c: 1.0 };
     let (omega, delta, radius, mu, dt) = (200.0, 1e-3, 1.5e-3, 0.3, 1e-5);
     let whirl = -radius / delta * omega;
     let mut sim = MoreauJean::new(
@@ -348,12 +291,6 @@ fn jeffcott_rolling_backward_whirl_frequency_and_force() {
     let rate = angle / sim.time();
     let expected_force = (rotor.m * whirl * whirl - rotor.k) * delta;
     let mean_force = force_sum / count as f64;
-    assert!(
-        (rate - whirl).abs() < 0.01 * whirl.abs(),
-        "ω_w {rate} vs {whirl}"
-    );
-    assert!(
-        (mean_force - expected_force).abs() < 0.01 * expected_force,
-        "F_N {mean_force} vs {expected_force}"
-    );
+    assert!((rate - whirl).abs() < 0.01 * whirl.abs(), "ω_w {rate} vs {whirl}");
+    assert!((mean_force - expected_force).abs() < 0.01 * expected_force, "F_N {mean_force} vs {expected_force}");
 }

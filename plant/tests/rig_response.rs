@@ -30,20 +30,15 @@ fn unbalance_response_without_contact_matches_the_frequency_domain() {
         let complex = ComplexRotor::new(&rig.rotor).unwrap();
         let mb = def.disc("mb").unwrap().node;
         let mut force = DVector::from_element(complex.dofs(), Complex::new(0.0, 0.0));
-        force[complex
-            .index_of(rig.rotor.free_index(mb, dof::U).unwrap())
-            .unwrap()] = Complex::from_polar(s.unbalance.force, s.unbalance.phase);
+        force[complex.index_of(rig.rotor.free_index(mb, dof::U).unwrap()).unwrap()] =
+            Complex::from_polar(s.unbalance.force, s.unbalance.phase);
         let expected = complex.forced_response(omega, &force).unwrap();
         // Project w(t) = u + iv onto e^{iΩt} over 16 spin periods at the end of the run.
         let period = std::f64::consts::TAU / omega;
         let dt = s.timing.dt_plant;
         let window_steps = (16.0 * period / dt).round() as u64;
         let total = (s.timing.t_end / dt).round() as u64;
-        let nodes: Vec<usize> = s
-            .discs
-            .iter()
-            .map(|d| def.disc(&d.name).unwrap().node)
-            .collect();
+        let nodes: Vec<usize> = s.discs.iter().map(|d| def.disc(&d.name).unwrap().node).collect();
         let mut sums = vec![Complex::new(0.0, 0.0); nodes.len()];
         for step in 0..total {
             rig.integrator.step().unwrap();
@@ -58,9 +53,7 @@ fn unbalance_response_without_contact_matches_the_frequency_domain() {
         }
         for (sum, &node) in sums.iter().zip(&nodes) {
             let measured = sum / window_steps as f64;
-            let w = expected[complex
-                .index_of(rig.rotor.free_index(node, dof::U).unwrap())
-                .unwrap()];
+            let w = expected[complex.index_of(rig.rotor.free_index(node, dof::U).unwrap()).unwrap()];
             let error = (measured - w).norm() / w.norm();
             assert!(
                 error < 5e-3,
@@ -109,11 +102,7 @@ proptest! {
 }
 
 fn short_rub(overrides: &[&str]) -> Rig {
-    let mut o = vec![
-        "unbalance.t_on=0.0",
-        "timing.t_end=0.5",
-        "metrics.steady_window=0.1",
-    ];
+    let mut o = vec!["unbalance.t_on=0.0", "timing.t_end=0.5", "metrics.steady_window=0.1"];
     o.extend_from_slice(overrides);
     let s = scenario(&o);
     let mut rig = Rig::new(&s).unwrap();
@@ -123,24 +112,11 @@ fn short_rub(overrides: &[&str]) -> Rig {
 
 #[test]
 fn two_identical_runs_are_bit_identical() {
-    let bits = |rig: &Rig| {
-        rig.integrator
-            .q()
-            .iter()
-            .chain(rig.integrator.u())
-            .map(|x| x.to_bits())
-            .collect::<Vec<u64>>()
-    };
+    let bits =
+        |rig: &Rig| rig.integrator.q().iter().chain(rig.integrator.u()).map(|x| x.to_bits()).collect::<Vec<u64>>();
     let first = short_rub(&[]);
-    assert!(
-        first.integrator.statistics().steps_with_laws > 1000,
-        "the run must include contact"
-    );
-    assert_eq!(
-        bits(&first),
-        bits(&short_rub(&[])),
-        "two identical runs diverged"
-    );
+    assert!(first.integrator.statistics().steps_with_laws > 1000, "the run must include contact");
+    assert_eq!(bits(&first), bits(&short_rub(&[])), "two identical runs diverged");
 }
 
 /// Without the projection, |r_N| creeps outward in persistent contact (DESIGN.md §3.4 step 6).
@@ -148,23 +124,12 @@ fn two_identical_runs_are_bit_identical() {
 fn drift_projection_keeps_the_rotor_inside_the_ring() {
     let penetration = |rig: &Rig| {
         let q = rig.integrator.q();
-        let (rx, ry) = (
-            q[rig.rotor_dofs.0] - q[rig.ring_dofs.0],
-            q[rig.rotor_dofs.1] - q[rig.ring_dofs.1],
-        );
+        let (rx, ry) = (q[rig.rotor_dofs.0] - q[rig.ring_dofs.0], q[rig.rotor_dofs.1] - q[rig.ring_dofs.1]);
         rx.hypot(ry) - 3e-4
     };
     let projected = short_rub(&[]);
     assert!(projected.integrator.statistics().projections > 1000);
-    assert!(
-        penetration(&projected) <= 1e-15,
-        "penetration {}",
-        penetration(&projected)
-    );
+    assert!(penetration(&projected) <= 1e-15, "penetration {}", penetration(&projected));
     let drifting = short_rub(&["solver.projection=false"]);
-    assert!(
-        penetration(&drifting) > 1e-7,
-        "penetration without projection {}",
-        penetration(&drifting)
-    );
+    assert!(penetration(&drifting) > 1e-7, "penetration without projection {}", penetration(&drifting));
 }

@@ -3,11 +3,7 @@
 use rubsim_plant::rotor::{ComplexRotor, Disc, RotorDamping, RotorDefinition, ShaftSection};
 use std::f64::consts::PI;
 
-const SECTION: ShaftSection = ShaftSection {
-    youngs_modulus: 210e9,
-    density: 7850.0,
-    diameter: 0.012,
-};
+const SECTION: ShaftSection = ShaftSection { youngs_modulus: 210e9, density: 7850.0, diameter: 0.012 };
 const L: f64 = 0.5;
 
 fn simply_supported(elements: usize, rotary_inertia: bool, gyroscopics: bool) -> RotorDefinition {
@@ -20,10 +16,7 @@ fn simply_supported(elements: usize, rotary_inertia: bool, gyroscopics: bool) ->
         discs: vec![],
         bearings: vec![],
         pinned_nodes: vec![0, elements],
-        damping: RotorDamping::Rayleigh {
-            alpha: 0.0,
-            beta: 0.0,
-        },
+        damping: RotorDamping::Rayleigh { alpha: 0.0, beta: 0.0 },
     }
 }
 
@@ -31,12 +24,7 @@ fn simply_supported(elements: usize, rotary_inertia: bool, gyroscopics: bool) ->
 fn omegas(def: &RotorDefinition, spin: f64, whirl: i8) -> Vec<f64> {
     let model = def.assemble().unwrap();
     let c = ComplexRotor::new(&model).unwrap();
-    c.modes(spin)
-        .unwrap()
-        .iter()
-        .filter(|m| m.whirl == whirl)
-        .map(|m| 2.0 * PI * m.frequency_hz)
-        .collect()
+    c.modes(spin).unwrap().iter().filter(|m| m.whirl == whirl).map(|m| 2.0 * PI * m.frequency_hz).collect()
 }
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -50,11 +38,7 @@ fn simply_supported_euler_bernoulli_first_three_modes_within_half_percent() {
     for n in 1..=3 {
         let k = n as f64 * PI / L;
         let exact = k * k * (s.bending_stiffness() / s.mass_per_length()).sqrt();
-        assert!(
-            rel(w[n - 1], exact) < 5e-3,
-            "mode {n}: FE {} vs {exact}",
-            w[n - 1]
-        );
+        assert!(rel(w[n - 1], exact) < 5e-3, "mode {n}: FE {} vs {exact}", w[n - 1]);
     }
     // And both whirl directions coincide at standstill.
     let b = omegas(&simply_supported(20, false, false), 0.0, -1);
@@ -103,18 +87,8 @@ fn shaft_with_central_disc_translation_and_tilt() {
     let tilt_b = (-i_p * spin + root) / (2.0 * i_d);
     let f = omegas(&def, spin, 1);
     let b = omegas(&def, spin, -1);
-    assert!(
-        rel(f[0], translation) < 1e-4,
-        "translation {} vs {translation}",
-        f[0]
-    );
+    assert!(rel(f[0], translation) < 1e-4, "translation {} vs {translation}", f[0]);
     assert!(rel(b[0], translation) < 1e-4);
-    assert!(
-        f.iter().any(|&w| rel(w, tilt_f) < 1e-4),
-        "forward tilt {tilt_f} not in {f:?}"
-    );
-    assert!(
-        b.iter().any(|&w| rel(w, tilt_b) < 1e-4),
-        "backward tilt {tilt_b} not in {b:?}"
-    );
+    assert!(f.iter().any(|&w| rel(w, tilt_f) < 1e-4), "forward tilt {tilt_f} not in {f:?}");
+    assert!(b.iter().any(|&w| rel(w, tilt_b) < 1e-4), "backward tilt {tilt_b} not in {b:?}");
 }

@@ -32,6 +32,21 @@ impl SensorFrame {
     }
 }
 
+/// What the controller commands for period k: the two actuator control currents, applied by the
+/// plant from t_{k+1} and held over one period (DESIGN.md §5).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C)]
+pub struct ActuatorCommand {
+    /// The period index k of the sensor frame this answers.
+    pub k: u64,
+    /// Control current command of the x actuator, i_x [A].
+    pub current_x: f64,
+    /// Control current command of the y actuator, i_y [A].
+    pub current_y: f64,
+    /// Controller phase for the records: 0 inactive, 1 approach (phase 1), 2 contact (phase 2).
+    pub phase: u64,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -41,5 +56,7 @@ mod tests {
         assert_eq!(std::mem::size_of::<SensorFrame>(), 56);
         assert_eq!(std::mem::align_of::<SensorFrame>(), 8);
         assert_eq!(std::mem::offset_of!(SensorFrame, encoder_angle), 48);
+        assert_eq!(std::mem::size_of::<ActuatorCommand>(), 32);
+        assert_eq!(std::mem::offset_of!(ActuatorCommand, phase), 24);
     }
 }

@@ -44,8 +44,9 @@ impl SetValuedLaw {
     /// approaches (which would otherwise chatter), a cosine blend in between.
     pub fn effective_restitution(&self, gap_rate_before: f64, limit: f64) -> f64 {
         let eps = match self {
-            SetValuedLaw::UnilateralFriction { restitution, .. }
-            | SetValuedLaw::Unilateral { restitution } => *restitution,
+            SetValuedLaw::UnilateralFriction { restitution, .. } | SetValuedLaw::Unilateral { restitution } => {
+                *restitution
+            }
             SetValuedLaw::BilateralFriction { .. } => 0.0,
         };
         if eps == 0.0 || gap_rate_before >= -0.1 * limit {

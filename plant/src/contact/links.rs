@@ -14,10 +14,7 @@ pub struct SparseRow {
 impl SparseRow {
     /// A row from (dof, coefficient) pairs; panics on more than four (a programming error).
     pub fn new(entries: &[(usize, f64)]) -> Self {
-        assert!(
-            entries.len() <= 4,
-            "a sparse row holds at most four entries"
-        );
+        assert!(entries.len() <= 4, "a sparse row holds at most four entries");
         let mut row = Self::default();
         for &(d, c) in entries {
             row.dofs[row.len] = d;
@@ -29,10 +26,7 @@ impl SparseRow {
 
     /// The (dof, coefficient) pairs.
     pub fn entries(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
-        self.dofs[..self.len]
-            .iter()
-            .copied()
-            .zip(self.coeffs[..self.len].iter().copied())
+        self.dofs[..self.len].iter().copied().zip(self.coeffs[..self.len].iter().copied())
     }
 
     /// w · x.
@@ -124,16 +118,10 @@ impl Link for RingContact {
                 SparseRow::new(&[(ix, -nx), (iy, -ny), (ax, nx), (ay, ny)]),
                 SparseRow::new(&[(ix, tx), (iy, ty), (ax, -tx), (ay, -ty)]),
             ),
-            None => (
-                SparseRow::new(&[(ix, -nx), (iy, -ny)]),
-                SparseRow::new(&[(ix, tx), (iy, ty)]),
-            ),
+            None => (SparseRow::new(&[(ix, -nx), (iy, -ny)]), SparseRow::new(&[(ix, tx), (iy, ty)])),
         };
         Constraint {
-            law: SetValuedLaw::UnilateralFriction {
-                mu: self.mu,
-                restitution: self.restitution,
-            },
+            law: SetValuedLaw::UnilateralFriction { mu: self.mu, restitution: self.restitution },
             gap: Some(self.clearance - r),
             rows: [normal, tangent],
             rheonomic: [0.0, input.spin * self.radius],
@@ -168,18 +156,13 @@ impl Link for LinearContact {
         let gap = Some(self.normal.dot(input.q) + self.gap_offset);
         match self.tangent {
             Some((row, slip)) => Constraint {
-                law: SetValuedLaw::UnilateralFriction {
-                    mu: self.mu,
-                    restitution: self.restitution,
-                },
+                law: SetValuedLaw::UnilateralFriction { mu: self.mu, restitution: self.restitution },
                 gap,
                 rows: [self.normal, row],
                 rheonomic: [0.0, slip],
             },
             None => Constraint {
-                law: SetValuedLaw::Unilateral {
-                    restitution: self.restitution,
-                },
+                law: SetValuedLaw::Unilateral { restitution: self.restitution },
                 gap,
                 rows: [self.normal, SparseRow::default()],
                 rheonomic: [0.0, 0.0],
@@ -206,9 +189,7 @@ impl Link for LinearFriction {
 
     fn constraint(&self, _input: &LinkInput) -> Constraint {
         Constraint {
-            law: SetValuedLaw::BilateralFriction {
-                force_limit: self.force_limit,
-            },
+            law: SetValuedLaw::BilateralFriction { force_limit: self.force_limit },
             gap: None,
             rows: [self.row, SparseRow::default()],
             rheonomic: [0.0, 0.0],

@@ -5,7 +5,5 @@ pub mod links;
 pub mod solver;
 
 pub use laws::SetValuedLaw;
-pub use links::{
-    Constraint, LinearContact, LinearFriction, Link, LinkInput, RingContact, SparseRow,
-};
+pub use links::{Constraint, LinearContact, LinearFriction, Link, LinkInput, RingContact, SparseRow};
 pub use solver::{ActiveLaw, DelassusProblem, NotConverged, SolverParameters};

@@ -79,13 +79,9 @@ impl DelassusProblem {
     pub fn reset(&mut self, rows: usize) {
         self.rows = rows;
         self.delassus.resize(rows * rows, 0.0);
-        for v in [
-            &mut self.free_velocity,
-            &mut self.velocity_before,
-            &mut self.impulse,
-            &mut self.r,
-            &mut self.restitution,
-        ] {
+        for v in
+            [&mut self.free_velocity, &mut self.velocity_before, &mut self.impulse, &mut self.r, &mut self.restitution]
+        {
             v.resize(rows, 0.0);
         }
         self.unsure.resize(rows, false);
@@ -103,30 +99,18 @@ impl DelassusProblem {
     }
 
     /// Solves for Λ; returns the number of iterations.
-    pub fn solve(
-        &mut self,
-        laws: &[ActiveLaw],
-        dt: f64,
-        p: &SolverParameters,
-    ) -> Result<usize, NotConverged> {
+    pub fn solve(&mut self, laws: &[ActiveLaw], dt: f64, p: &SolverParameters) -> Result<usize, NotConverged> {
         let m = self.rows;
         for i in 0..m {
             let row = &self.delassus[i * m..(i + 1) * m];
             let diag = row[i];
-            let off: f64 = row
-                .iter()
-                .enumerate()
-                .filter(|&(j, _)| j != i)
-                .map(|(_, g)| g.abs())
-                .sum();
+            let off: f64 = row.iter().enumerate().filter(|&(j, _)| j != i).map(|(_, g)| g.abs()).sum();
             self.r[i] = p.r_factor / diag;
             self.unsure[i] = diag <= off;
         }
         for law in laws {
             let i = law.first_row;
-            self.restitution[i] = law
-                .law
-                .effective_restitution(self.velocity_before[i], p.restitution_velocity_limit);
+            self.restitution[i] = law.law.effective_restitution(self.velocity_before[i], p.restitution_velocity_limit);
         }
         for iteration in 1..=p.max_iterations {
             for law in laws {
@@ -137,8 +121,7 @@ impl DelassusProblem {
                         self.impulse[i] = prox_normal(self.impulse[i] - self.r[i] * xi_n);
                         let xi_t = self.xi(i + 1);
                         let limit = mu * self.impulse[i];
-                        self.impulse[i + 1] =
-                            prox_friction(self.impulse[i + 1] - self.r[i + 1] * xi_t, limit);
+                        self.impulse[i + 1] = prox_friction(self.impulse[i + 1] - self.r[i + 1] * xi_t, limit);
                     }
                     SetValuedLaw::Unilateral { .. } => {
                         let xi_n = self.xi(i) + self.restitution[i] * self.velocity_before[i];
@@ -146,8 +129,7 @@ impl DelassusProblem {
                     }
                     SetValuedLaw::BilateralFriction { force_limit } => {
                         let xi_t = self.xi(i);
-                        self.impulse[i] =
-                            prox_friction(self.impulse[i] - self.r[i] * xi_t, force_limit * dt);
+                        self.impulse[i] = prox_friction(self.impulse[i] - self.r[i] * xi_t, force_limit * dt);
                     }
                 }
             }
@@ -183,13 +165,7 @@ impl DelassusProblem {
                 SetValuedLaw::UnilateralFriction { mu, .. } => {
                     let xi_n = self.xi(i) + self.restitution[i] * self.velocity_before[i];
                     !normal_fulfilled(xi_n, self.impulse[i], gd, la)
-                        || !friction_fulfilled(
-                            self.xi(i + 1),
-                            self.impulse[i + 1],
-                            mu * self.impulse[i],
-                            gd,
-                            la,
-                        )
+                        || !friction_fulfilled(self.xi(i + 1), self.impulse[i + 1], mu * self.impulse[i], gd, la)
                 }
                 SetValuedLaw::Unilateral { .. } => {
                     let xi_n = self.xi(i) + self.restitution[i] * self.velocity_before[i];
@@ -219,16 +195,8 @@ mod tests {
     fn sticking_contact_stops_both_velocities() {
         // Approaching at 1 m/s, sliding at 0.1 m/s, μ large enough to stick.
         let mut p = problem(&[2.0, 0.1, 0.1, 3.0], &[-1.0, 0.1]);
-        let law = SetValuedLaw::UnilateralFriction {
-            mu: 1.0,
-            restitution: 0.0,
-        };
-        p.solve(
-            &[ActiveLaw { law, first_row: 0 }],
-            1e-3,
-            &SolverParameters::default(),
-        )
-        .unwrap();
+        let law = SetValuedLaw::UnilateralFriction { mu: 1.0, restitution: 0.0 };
+        p.solve(&[ActiveLaw { law, first_row: 0 }], 1e-3, &SolverParameters::default()).unwrap();
         let xi_n = p.xi(0);
         let xi_t = p.xi(1);
         assert!(xi_n.abs() < 1e-10 && xi_t.abs() < 1e-10);
@@ -238,16 +206,8 @@ mod tests {
     #[test]
     fn sliding_contact_takes_the_coulomb_bound() {
         let mut p = problem(&[1.0, 0.0, 0.0, 1.0], &[-1.0, 5.0]);
-        let law = SetValuedLaw::UnilateralFriction {
-            mu: 0.3,
-            restitution: 0.0,
-        };
-        p.solve(
-            &[ActiveLaw { law, first_row: 0 }],
-            1e-3,
-            &SolverParameters::default(),
-        )
-        .unwrap();
+        let law = SetValuedLaw::UnilateralFriction { mu: 0.3, restitution: 0.0 };
+        p.solve(&[ActiveLaw { law, first_row: 0 }], 1e-3, &SolverParameters::default()).unwrap();
         assert!((p.impulse[0] - 1.0).abs() < 1e-12);
         assert!((p.impulse[1] + 0.3).abs() < 1e-12);
     }
@@ -257,30 +217,16 @@ mod tests {
         let mut p = problem(&[1.0], &[0.5]);
         p.impulse[0] = 3.0;
         let law = SetValuedLaw::Unilateral { restitution: 0.0 };
-        p.solve(
-            &[ActiveLaw { law, first_row: 0 }],
-            1e-3,
-            &SolverParameters::default(),
-        )
-        .unwrap();
+        p.solve(&[ActiveLaw { law, first_row: 0 }], 1e-3, &SolverParameters::default()).unwrap();
         assert_eq!(p.impulse[0], 0.0);
     }
 
     #[test]
     fn a_non_converging_problem_is_an_error() {
         let mut p = problem(&[1.0, 0.0, 0.0, 1.0], &[-1.0, 5.0]);
-        let law = SetValuedLaw::UnilateralFriction {
-            mu: 0.3,
-            restitution: 0.0,
-        };
-        let params = SolverParameters {
-            max_iterations: 1,
-            r_factor: 0.1,
-            ..Default::default()
-        };
-        let err = p
-            .solve(&[ActiveLaw { law, first_row: 0 }], 1e-3, &params)
-            .unwrap_err();
+        let law = SetValuedLaw::UnilateralFriction { mu: 0.3, restitution: 0.0 };
+        let params = SolverParameters { max_iterations: 1, r_factor: 0.1, ..Default::default() };
+        let err = p.solve(&[ActiveLaw { law, first_row: 0 }], 1e-3, &params).unwrap_err();
         assert_eq!(err.iterations, 1);
     }
 }

@@ -55,16 +55,10 @@ pub struct ComplexRotor {
 pub fn plane_pairs(model: &RotorModel) -> Vec<(usize, usize, f64)> {
     let mut pairs = Vec::new();
     for node in 0..model.definition.nodes() {
-        if let (Some(u), Some(v)) = (
-            model.free_index(node, dof::U),
-            model.free_index(node, dof::V),
-        ) {
+        if let (Some(u), Some(v)) = (model.free_index(node, dof::U), model.free_index(node, dof::V)) {
             pairs.push((u, v, 1.0));
         }
-        if let (Some(psi), Some(theta)) = (
-            model.free_index(node, dof::PSI),
-            model.free_index(node, dof::THETA),
-        ) {
+        if let (Some(psi), Some(theta)) = (model.free_index(node, dof::PSI), model.free_index(node, dof::THETA)) {
             pairs.push((psi, theta, -1.0));
         }
     }
@@ -84,9 +78,7 @@ fn to_complex(a: &DMatrix<f64>, pairs: &[(usize, usize, f64)]) -> (DMatrix<C64>,
         let xy = a[(xi, yj)] * sj;
         let yx = si * a[(yi, xj)];
         let yy = si * sj * a[(yi, yj)];
-        mismatch = mismatch
-            .max((yy - xx).abs() / scale)
-            .max((yx + xy).abs() / scale);
+        mismatch = mismatch.max((yy - xx).abs() / scale).max((yx + xy).abs() / scale);
         C64::new(xx, -xy)
     });
     (out, mismatch)
@@ -104,13 +96,7 @@ impl ComplexRotor {
         if mismatch > 1e-9 {
             return Err(ComplexRotorError::NotIsotropic { mismatch });
         }
-        Ok(Self {
-            mass,
-            damping,
-            gyroscopic,
-            stiffness,
-            pairs,
-        })
+        Ok(Self { mass, damping, gyroscopic, stiffness, pairs })
     }
 
     /// Number of complex DOFs.
@@ -134,16 +120,10 @@ impl ComplexRotor {
         let n = self.dofs();
         let m_re = self.mass.map(|z| z.re);
         let k_re = self.stiffness.map(|z| z.re);
-        if self
-            .mass
-            .iter()
-            .chain(self.stiffness.iter())
-            .any(|z| z.im != 0.0)
-        {
+        if self.mass.iter().chain(self.stiffness.iter()).any(|z| z.im != 0.0) {
             return Err(ComplexRotorError::EigenFailed);
         }
-        let eig =
-            generalized_symmetric_eigen(&k_re, &m_re).ok_or(ComplexRotorError::EigenFailed)?;
+        let eig = generalized_symmetric_eigen(&k_re, &m_re).ok_or(ComplexRotorError::EigenFailed)?;
         let phi = eig.vectors.map(|x| C64::new(x, 0.0));
         let d = &self.damping + &self.gyroscopic * C64::new(omega, 0.0);
         let d_modal = phi.transpose() * d * &phi;
@@ -156,9 +136,7 @@ impl ComplexRotor {
                 a[(n + i, n + j)] = -d_modal[(i, j)];
             }
         }
-        let schur = a
-            .try_schur(f64::EPSILON, 1_000_000)
-            .ok_or(ComplexRotorError::EigenFailed)?;
+        let schur = a.try_schur(f64::EPSILON, 1_000_000).ok_or(ComplexRotorError::EigenFailed)?;
         let eigenvalues = schur.eigenvalues().ok_or(ComplexRotorError::EigenFailed)?;
         let mut modes: Vec<DampedMode> = eigenvalues
             .iter()
@@ -169,27 +147,16 @@ impl ComplexRotor {
                 damping_ratio: -l.re / l.norm(),
             })
             .collect();
-        modes.sort_by(|a, b| {
-            a.frequency_hz
-                .total_cmp(&b.frequency_hz)
-                .then(a.whirl.cmp(&b.whirl))
-        });
+        modes.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz).then(a.whirl.cmp(&b.whirl)));
         Ok(modes)
     }
 
     /// Steady response W to a forcing F e^{iΩt} (complex amplitudes per complex DOF):
     /// (K_c − Ω² M_c + iΩ (C_c + Ω G_c)) W = F.
-    pub fn forced_response(
-        &self,
-        omega: f64,
-        force: &DVector<C64>,
-    ) -> Result<DVector<C64>, ComplexRotorError> {
+    pub fn forced_response(&self, omega: f64, force: &DVector<C64>) -> Result<DVector<C64>, ComplexRotorError> {
         let i_omega = C64::new(0.0, omega);
         let d = &self.damping + &self.gyroscopic * C64::new(omega, 0.0);
         let dynamic = &self.stiffness - &self.mass * C64::new(omega * omega, 0.0) + d * i_omega;
-        dynamic
-            .lu()
-            .solve(force)
-            .ok_or(ComplexRotorError::Singular { omega })
+        dynamic.lu().solve(force).ok_or(ComplexRotorError::Singular { omega })
     }
 }

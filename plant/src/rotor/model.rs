@@ -85,11 +85,7 @@ pub struct RotorDefinition {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RotorError {
     #[error("node {node} of `{what}` is outside the shaft's nodes 0..={last}")]
-    NodeOutOfRange {
-        what: String,
-        node: usize,
-        last: usize,
-    },
+    NodeOutOfRange { what: String, node: usize, last: usize },
     #[error("the rotor's mass matrix is not positive definite")]
     MassNotDefinite,
     #[error("modal damping needs a rotor without rigid-body modes (add bearings or supports); lowest ω² = {lowest}")]
@@ -215,15 +211,7 @@ impl RotorDefinition {
         let gyroscopic = select(&g, &free_dofs, &free_dofs);
         let mut damping = select(&c, &free_dofs, &free_dofs);
         damping += structural_damping(self.damping, &mass, &stiffness)?;
-        Ok(RotorModel {
-            definition: self.clone(),
-            mass,
-            stiffness,
-            damping,
-            gyroscopic,
-            free_dofs,
-            global_to_free,
-        })
+        Ok(RotorModel { definition: self.clone(), mass, stiffness, damping, gyroscopic, free_dofs, global_to_free })
     }
 }
 
@@ -235,8 +223,7 @@ fn structural_damping(
     match damping {
         RotorDamping::Rayleigh { alpha, beta } => Ok(mass * alpha + stiffness * beta),
         RotorDamping::Modal { ratio } => {
-            let eig =
-                generalized_symmetric_eigen(stiffness, mass).ok_or(RotorError::MassNotDefinite)?;
+            let eig = generalized_symmetric_eigen(stiffness, mass).ok_or(RotorError::MassNotDefinite)?;
             let lowest = eig.eigenvalues[0];
             if ratio > 0.0 && lowest <= 0.0 {
                 return Err(RotorError::RigidBodyMode { lowest });

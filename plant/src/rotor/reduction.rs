@@ -27,9 +27,7 @@ pub enum Reduction {
 pub enum ReductionError {
     #[error("the boundary node {node} has no free translation (is it pinned?)")]
     BoundaryPinned { node: usize },
-    #[error(
-        "the interior stiffness is singular: the rotor needs supports other than the boundary node"
-    )]
+    #[error("the interior stiffness is singular: the rotor needs supports other than the boundary node")]
     InteriorSingular,
     #[error("the interior mass matrix is not positive definite")]
     MassNotDefinite,
@@ -61,17 +59,9 @@ impl ReducedRotor {
     }
 
     /// Reduces `model` keeping node `boundary` physical.
-    pub fn new(
-        model: &RotorModel,
-        boundary: usize,
-        reduction: Reduction,
-    ) -> Result<Self, ReductionError> {
-        let bx = model
-            .free_index(boundary, dof::U)
-            .ok_or(ReductionError::BoundaryPinned { node: boundary })?;
-        let by = model
-            .free_index(boundary, dof::V)
-            .ok_or(ReductionError::BoundaryPinned { node: boundary })?;
+    pub fn new(model: &RotorModel, boundary: usize, reduction: Reduction) -> Result<Self, ReductionError> {
+        let bx = model.free_index(boundary, dof::U).ok_or(ReductionError::BoundaryPinned { node: boundary })?;
+        let by = model.free_index(boundary, dof::V).ok_or(ReductionError::BoundaryPinned { node: boundary })?;
         let n = model.dofs();
         let basis = match reduction {
             Reduction::Full => DMatrix::identity(n, n),
@@ -93,33 +83,21 @@ impl ReducedRotor {
     }
 }
 
-fn craig_bampton_basis(
-    model: &RotorModel,
-    bx: usize,
-    cutoff_hz: f64,
-) -> Result<DMatrix<f64>, ReductionError> {
+fn craig_bampton_basis(model: &RotorModel, bx: usize, cutoff_hz: f64) -> Result<DMatrix<f64>, ReductionError> {
     let pairs = plane_pairs(model);
     let plane_x: Vec<usize> = pairs.iter().map(|p| p.0).collect();
-    let b = plane_x
-        .iter()
-        .position(|&i| i == bx)
-        .expect("aux u is an x-plane DOF");
+    let b = plane_x.iter().position(|&i| i == bx).expect("aux u is an x-plane DOF");
     let interior: Vec<usize> = (0..plane_x.len()).filter(|&i| i != b).collect();
     let m_plane = select(&model.mass, &plane_x, &plane_x);
     let k_plane = select(&model.stiffness, &plane_x, &plane_x);
     let k_ii = select(&k_plane, &interior, &interior);
     let m_ii = select(&m_plane, &interior, &interior);
     let k_ib = select(&k_plane, &interior, &[b]);
-    let psi = -k_ii
-        .clone()
-        .cholesky()
-        .ok_or(ReductionError::InteriorSingular)?
-        .solve(&k_ib);
+    let psi = -k_ii.clone().cholesky().ok_or(ReductionError::InteriorSingular)?.solve(&k_ib);
     let eig = generalized_symmetric_eigen(&k_ii, &m_ii).ok_or(ReductionError::MassNotDefinite)?;
     let omega_cut = 2.0 * std::f64::consts::PI * cutoff_hz;
-    let kept: Vec<usize> = (0..eig.eigenvalues.len())
-        .filter(|&j| eig.eigenvalues[j] <= omega_cut * omega_cut)
-        .collect();
+    let kept: Vec<usize> =
+        (0..eig.eigenvalues.len()).filter(|&j| eig.eigenvalues[j] <= omega_cut * omega_cut).collect();
     // Plane basis: column 0 = boundary constraint mode, then the kept fixed-interface modes.
     let rp = 1 + kept.len();
     let mut plane_basis = DMatrix::zeros(plane_x.len(), rp);

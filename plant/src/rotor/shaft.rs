@@ -123,20 +123,12 @@ pub fn gyroscopic(s: &ShaftSection, l: f64) -> ElementMatrix {
 mod tests {
     use super::*;
 
-    const STEEL: ShaftSection = ShaftSection {
-        youngs_modulus: 211e9,
-        density: 7810.0,
-        diameter: 0.012,
-    };
+    const STEEL: ShaftSection = ShaftSection { youngs_modulus: 211e9, density: 7810.0, diameter: 0.012 };
 
     #[test]
     fn symmetric_and_skew() {
         let l = 0.05;
-        for m in [
-            stiffness(&STEEL, l),
-            translational_mass(&STEEL, l),
-            rotary_mass(&STEEL, l),
-        ] {
+        for m in [stiffness(&STEEL, l), translational_mass(&STEEL, l), rotary_mass(&STEEL, l)] {
             assert!((m - m.transpose()).abs().max() <= 1e-12 * m.abs().max());
         }
         let g = gyroscopic(&STEEL, l);

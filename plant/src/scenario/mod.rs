@@ -23,11 +23,7 @@ pub enum ScenarioError {
     #[error("`{key}`: {message}")]
     Field { key: String, message: String },
     #[error("`{key}` = {value}: {rule}")]
-    Invalid {
-        key: String,
-        value: String,
-        rule: String,
-    },
+    Invalid { key: String, value: String, rule: String },
     #[error("--set `{argument}`: {rule}")]
     Override { argument: String, rule: String },
 }
@@ -38,6 +34,8 @@ pub enum ScenarioError {
 pub enum Mode {
     /// The ring is held fixed and concentric by its stiff mount.
     Passive,
+    /// The ring moves on its actuators under the controller.
+    Active,
 }
 
 /// A complete scenario.
@@ -64,6 +62,12 @@ pub struct Scenario {
     pub ring: Ring,
     /// Rotor–ring contact laws.
     pub contact: Contact,
+    /// The ring's actuators (active mode).
+    pub actuator: Actuator,
+    /// The controller's parameters, kept as a table here and read by the controller (which the
+    /// plant does not depend on); validated by the orchestrator.
+    #[serde(skip_serializing_if = "toml::Table::is_empty")]
+    pub controller: toml::Table,
     /// Steps and duration.
     pub timing: Timing,
     /// Prox solver and time-stepping settings.
@@ -198,6 +202,44 @@ pub struct Contact {
     pub restitution: f64,
 }
 
+/// One actuator per axis, x and y (RIG.md "Actuators"); used in active mode, where the ring sits
+/// on its return springs instead of the passive mount.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Actuator {
+    /// Nominal air gap s0 [m] (default 2e-3).
+    pub air_gap: f64,
+    /// Bias current i0 [A]; control current limited to |i| ≤ i0 (default 1.0).
+    pub bias_current: f64,
+    /// Force constant k_m [N m²/A²] (default 1e-3).
+    pub force_constant: f64,
+    /// Current amplifier time constant τ_i [s] (default 2e-4).
+    pub amplifier_time_constant: f64,
+    /// Return spring k_c per axis [N/m] (default 6e5).
+    pub return_stiffness: f64,
+    /// Coulomb guidance friction per axis [N] (default 2).
+    pub guidance_friction: f64,
+    /// End stops at ±stroke per axis [m] (default 1e-3).
+    pub stroke: f64,
+    /// Newton restitution of the end stops [-] (default 0).
+    pub stop_restitution: f64,
+}
+
+impl Default for Actuator {
+    fn default() -> Self {
+        Self {
+            air_gap: 2e-3,
+            bias_current: 1.0,
+            force_constant: 1e-3,
+            amplifier_time_constant: 2e-4,
+            return_stiffness: 6e5,
+            guidance_friction: 2.0,
+            stroke: 1e-3,
+            stop_restitution: 0.0,
+        }
+    }
+}
+
 /// Steps and duration (DESIGN.md §5).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -269,26 +311,20 @@ impl Default for Scenario {
             width,
             density: None,
         };
-        let bearing = |z: f64| BearingSpec {
-            z,
-            stiffness: 1e7,
-            damping: 100.0,
-        };
+        let bearing = |z: f64| BearingSpec { z, stiffness: 1e7, damping: 100.0 };
         Self {
             name: "reference rig".into(),
             mode: Mode::Passive,
             shaft: Shaft::default(),
             damping: Damping::default(),
-            discs: vec![
-                disc("mb", 0.2, 0.06, 0.03),
-                disc("big", 0.4, 0.16, 0.02),
-                disc("aux", 0.6, 0.04, 0.02),
-            ],
+            discs: vec![disc("mb", 0.2, 0.06, 0.03), disc("big", 0.4, 0.16, 0.02), disc("aux", 0.6, 0.04, 0.02)],
             bearings: vec![bearing(0.0), bearing(0.8)],
             spin: Spin::default(),
             unbalance: Unbalance::default(),
             ring: Ring::default(),
             contact: Contact::default(),
+            actuator: Actuator::default(),
+            controller: toml::Table::new(),
             timing: Timing::default(),
             solver: Solver::default(),
             reduction: ReductionSpec::default(),
@@ -313,63 +349,37 @@ impl Default for Shaft {
 
 impl Default for Damping {
     fn default() -> Self {
-        Self {
-            kind: DampingKind::Modal,
-            ratio: 0.01,
-            alpha: 0.0,
-            beta: 0.0,
-        }
+        Self { kind: DampingKind::Modal, ratio: 0.01, alpha: 0.0, beta: 0.0 }
     }
 }
 
 impl Default for Spin {
     fn default() -> Self {
-        Self {
-            speed_rpm: 500.0,
-            profile: Vec::new(),
-        }
+        Self { speed_rpm: 500.0, profile: Vec::new() }
     }
 }
 
 impl Default for Unbalance {
     fn default() -> Self {
-        Self {
-            disc: "mb".into(),
-            force: 30.0,
-            phase: 0.0,
-            t_on: 1.0,
-        }
+        Self { disc: "mb".into(), force: 30.0, phase: 0.0, t_on: 1.0 }
     }
 }
 
 impl Default for Ring {
     fn default() -> Self {
-        Self {
-            disc: "aux".into(),
-            clearance: 3e-4,
-            mass: 0.5,
-            mount_stiffness: 1e7,
-            mount_damping: 200.0,
-        }
+        Self { disc: "aux".into(), clearance: 3e-4, mass: 0.5, mount_stiffness: 1e7, mount_damping: 200.0 }
     }
 }
 
 impl Default for Contact {
     fn default() -> Self {
-        Self {
-            mu: 0.3,
-            restitution: 0.0,
-        }
+        Self { mu: 0.3, restitution: 0.0 }
     }
 }
 
 impl Default for Timing {
     fn default() -> Self {
-        Self {
-            dt_plant: 1e-5,
-            dt_controller: 1e-4,
-            t_end: 3.0,
-        }
+        Self { dt_plant: 1e-5, dt_controller: 1e-4, t_end: 3.0 }
     }
 }
 
@@ -388,20 +398,13 @@ impl Default for Solver {
 
 impl Default for ReductionSpec {
     fn default() -> Self {
-        Self {
-            kind: ReductionKind::CraigBampton,
-            cutoff_hz: 5000.0,
-        }
+        Self { kind: ReductionKind::CraigBampton, cutoff_hz: 5000.0 }
     }
 }
 
 impl Default for Metrics {
     fn default() -> Self {
-        Self {
-            steady_window: 0.5,
-            contact_threshold: 1e-3,
-            whirl_noise_floor: 1e-8,
-        }
+        Self { steady_window: 0.5, contact_threshold: 1e-3, whirl_noise_floor: 1e-8 }
     }
 }
 
@@ -410,31 +413,16 @@ fn typed(table: toml::Table) -> Result<Scenario, ScenarioError> {
     serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
         let key = e.path().to_string();
         // toml appends "in `key`" on a second line; the key is already in front.
-        let message = e
-            .into_inner()
-            .to_string()
-            .lines()
-            .next()
-            .unwrap_or_default()
-            .to_string();
-        ScenarioError::Field {
-            key: if key == "." {
-                "(top level)".into()
-            } else {
-                key
-            },
-            message,
-        }
+        let message = e.into_inner().to_string().lines().next().unwrap_or_default().to_string();
+        ScenarioError::Field { key: if key == "." { "(top level)".into() } else { key }, message }
     })
 }
 
 impl Scenario {
     /// Reads, overrides (`KEY=VALUE` each) and validates a scenario file.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ScenarioError::Io { path: path.display().to_string(), message: e.to_string() })?;
         Self::from_toml(&text, &path.display().to_string(), overrides)
     }
 
@@ -442,21 +430,14 @@ impl Scenario {
     ///
     /// The overrides apply to the resolved scenario (file plus defaults), so a key that only
     /// exists as a default (`bearings.0.damping` in a file without bearings) can be set too.
-    pub fn from_toml(
-        text: &str,
-        origin: &str,
-        overrides: &[String],
-    ) -> Result<Self, ScenarioError> {
-        let table: toml::Table =
-            text.parse()
-                .map_err(|e: toml::de::Error| ScenarioError::Syntax {
-                    path: origin.into(),
-                    message: e.message().to_string(),
-                })?;
+    pub fn from_toml(text: &str, origin: &str, overrides: &[String]) -> Result<Self, ScenarioError> {
+        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| ScenarioError::Syntax {
+            path: origin.into(),
+            message: e.message().to_string(),
+        })?;
         let mut scenario = typed(table)?;
         if !overrides.is_empty() {
-            let mut resolved =
-                toml::Table::try_from(&scenario).expect("a scenario always serialises");
+            let mut resolved = toml::Table::try_from(&scenario).expect("a scenario always serialises");
             for o in overrides {
                 apply_override(&mut resolved, o)?;
             }

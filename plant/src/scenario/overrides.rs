@@ -7,18 +7,11 @@ use super::ScenarioError;
 /// not TOML is taken as a string. Missing tables are created; unknown keys are then rejected by
 /// the typed parse like unknown keys in the file.
 pub fn apply_override(table: &mut toml::Table, argument: &str) -> Result<(), ScenarioError> {
-    let fail = |rule: &str| ScenarioError::Override {
-        argument: argument.into(),
-        rule: rule.into(),
-    };
-    let (key, raw) = argument
-        .split_once('=')
-        .ok_or_else(|| fail("expected KEY=VALUE"))?;
+    let fail = |rule: &str| ScenarioError::Override { argument: argument.into(), rule: rule.into() };
+    let (key, raw) = argument.split_once('=').ok_or_else(|| fail("expected KEY=VALUE"))?;
     let key = key.trim();
     if key.is_empty() || key.split('.').any(str::is_empty) {
-        return Err(fail(
-            "the key must be a dotted path such as `ring.clearance`",
-        ));
+        return Err(fail("the key must be a dotted path such as `ring.clearance`"));
     }
     let value = parse_value(raw.trim());
     let parts: Vec<&str> = key.split('.').collect();
@@ -31,31 +24,24 @@ pub fn apply_override(table: &mut toml::Table, argument: &str) -> Result<(), Sce
             node.insert(part.to_string(), value);
             return Ok(());
         }
-        let entry = node
-            .entry(part.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        let entry = node.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
         // An array of tables indexed by the next part.
         let next = match entry {
             toml::Value::Table(t) => t,
             toml::Value::Array(items) => {
-                let index: usize = parts[at + 1].parse().map_err(|_| {
-                    fail(&format!(
-                        "`{part}` is a list: index it with a number, e.g. `{part}.0`"
-                    ))
-                })?;
+                let index: usize = parts[at + 1]
+                    .parse()
+                    .map_err(|_| fail(&format!("`{part}` is a list: index it with a number, e.g. `{part}.0`")))?;
                 let len = items.len();
-                let item = items.get_mut(index).ok_or_else(|| {
-                    fail(&format!(
-                        "`{part}` has {len} entries; index {index} is out of range"
-                    ))
-                })?;
+                let item = items
+                    .get_mut(index)
+                    .ok_or_else(|| fail(&format!("`{part}` has {len} entries; index {index} is out of range")))?;
                 at += 1;
                 if at + 1 == parts.len() {
                     *item = value;
                     return Ok(());
                 }
-                item.as_table_mut()
-                    .ok_or_else(|| fail(&format!("`{part}.{index}` is not a table")))?
+                item.as_table_mut().ok_or_else(|| fail(&format!("`{part}.{index}` is not a table")))?
             }
             _ => return Err(fail(&format!("`{part}` is a value, not a table"))),
         };
@@ -78,9 +64,7 @@ mod tests {
 
     #[test]
     fn sets_nested_and_indexed_keys() {
-        let mut t: toml::Table = "[ring]\nclearance = 3e-4\n[[discs]]\nname = \"a\"\nwidth = 0.1\n"
-            .parse()
-            .unwrap();
+        let mut t: toml::Table = "[ring]\nclearance = 3e-4\n[[discs]]\nname = \"a\"\nwidth = 0.1\n".parse().unwrap();
         apply_override(&mut t, "ring.clearance=1e-3").unwrap();
         apply_override(&mut t, "discs.0.width = 0.2").unwrap();
         apply_override(&mut t, "solver.projection=false").unwrap();

@@ -3,11 +3,7 @@
 use super::{DampingKind, Scenario, ScenarioError};
 
 fn invalid(key: impl Into<String>, value: impl std::fmt::Display, rule: &str) -> ScenarioError {
-    ScenarioError::Invalid {
-        key: key.into(),
-        value: value.to_string(),
-        rule: rule.into(),
-    }
+    ScenarioError::Invalid { key: key.into(), value: value.to_string(), rule: rule.into() }
 }
 
 fn positive(key: &str, value: f64) -> Result<(), ScenarioError> {
@@ -41,28 +37,18 @@ impl Scenario {
         positive("shaft.diameter", s.diameter)?;
         positive("shaft.length", s.length)?;
         if s.elements == 0 || s.elements > 400 {
-            return Err(invalid(
-                "shaft.elements",
-                s.elements,
-                "must be between 1 and 400",
-            ));
+            return Err(invalid("shaft.elements", s.elements, "must be between 1 and 400"));
         }
         let element = s.length / s.elements as f64;
         let on_node = |key: &str, z: f64| {
             if !(z.is_finite() && (0.0..=s.length * (1.0 + 1e-12)).contains(&z)) {
-                return Err(invalid(
-                    key,
-                    z,
-                    &format!("must lie on the shaft, 0 ≤ z ≤ {}", s.length),
-                ));
+                return Err(invalid(key, z, &format!("must lie on the shaft, 0 ≤ z ≤ {}", s.length)));
             }
             if (z / element - (z / element).round()).abs() > 1e-6 {
                 return Err(invalid(
                     key,
                     z,
-                    &format!(
-                        "must be a node of the shaft (a multiple of L/elements = {element} m)"
-                    ),
+                    &format!("must be a node of the shaft (a multiple of L/elements = {element} m)"),
                 ));
             }
             Ok(())
@@ -85,20 +71,12 @@ impl Scenario {
                 return Err(invalid(key("name"), "\"\"", "must not be empty"));
             }
             if self.discs[..i].iter().any(|o| o.name == disc.name) {
-                return Err(invalid(
-                    key("name"),
-                    format!("\"{}\"", disc.name),
-                    "disc names must be unique",
-                ));
+                return Err(invalid(key("name"), format!("\"{}\"", disc.name), "disc names must be unique"));
             }
             on_node(&key("z"), disc.z)?;
             positive(&key("outer_diameter"), disc.outer_diameter)?;
             if disc.outer_diameter <= s.diameter {
-                return Err(invalid(
-                    key("outer_diameter"),
-                    disc.outer_diameter,
-                    "must exceed the shaft diameter",
-                ));
+                return Err(invalid(key("outer_diameter"), disc.outer_diameter, "must exceed the shaft diameter"));
             }
             positive(&key("width"), disc.width)?;
             if let Some(rho) = disc.density {
@@ -125,19 +103,11 @@ impl Scenario {
             ));
         }
         if !self.spin.speed_rpm.is_finite() {
-            return Err(invalid(
-                "spin.speed_rpm",
-                self.spin.speed_rpm,
-                "must be finite",
-            ));
+            return Err(invalid("spin.speed_rpm", self.spin.speed_rpm, "must be finite"));
         }
         for (i, p) in self.spin.profile.iter().enumerate() {
             if !(p[0].is_finite() && p[0] >= 0.0 && p[1].is_finite()) {
-                return Err(invalid(
-                    format!("spin.profile.{i}"),
-                    format!("{p:?}"),
-                    "must be [t ≥ 0, finite speed]",
-                ));
+                return Err(invalid(format!("spin.profile.{i}"), format!("{p:?}"), "must be [t ≥ 0, finite speed]"));
             }
             if i > 0 && p[0] <= self.spin.profile[i - 1][0] {
                 return Err(invalid(
@@ -149,11 +119,7 @@ impl Scenario {
         }
         let u = &self.unbalance;
         if self.disc(&u.disc).is_none() {
-            return Err(invalid(
-                "unbalance.disc",
-                format!("\"{}\"", u.disc),
-                "must name one of the discs",
-            ));
+            return Err(invalid("unbalance.disc", format!("\"{}\"", u.disc), "must name one of the discs"));
         }
         non_negative("unbalance.force", u.force)?;
         if !u.phase.is_finite() {
@@ -162,30 +128,36 @@ impl Scenario {
         non_negative("unbalance.t_on", u.t_on)?;
         let r = &self.ring;
         let Some(ring_disc) = self.disc(&r.disc) else {
-            return Err(invalid(
-                "ring.disc",
-                format!("\"{}\"", r.disc),
-                "must name one of the discs",
-            ));
+            return Err(invalid("ring.disc", format!("\"{}\"", r.disc), "must name one of the discs"));
         };
         positive("ring.clearance", r.clearance)?;
         if r.clearance >= 0.5 * ring_disc.outer_diameter {
-            return Err(invalid(
-                "ring.clearance",
-                r.clearance,
-                "must be smaller than the disc radius",
-            ));
+            return Err(invalid("ring.clearance", r.clearance, "must be smaller than the disc radius"));
         }
         positive("ring.mass", r.mass)?;
         non_negative("ring.mount_stiffness", r.mount_stiffness)?;
         non_negative("ring.mount_damping", r.mount_damping)?;
         non_negative("contact.mu", self.contact.mu)?;
         if !(0.0..=1.0).contains(&self.contact.restitution) {
+            return Err(invalid("contact.restitution", self.contact.restitution, "must satisfy 0 ≤ ε ≤ 1"));
+        }
+        let a = &self.actuator;
+        positive("actuator.air_gap", a.air_gap)?;
+        positive("actuator.bias_current", a.bias_current)?;
+        positive("actuator.force_constant", a.force_constant)?;
+        positive("actuator.amplifier_time_constant", a.amplifier_time_constant)?;
+        non_negative("actuator.return_stiffness", a.return_stiffness)?;
+        non_negative("actuator.guidance_friction", a.guidance_friction)?;
+        positive("actuator.stroke", a.stroke)?;
+        if a.stroke >= a.air_gap {
             return Err(invalid(
-                "contact.restitution",
-                self.contact.restitution,
-                "must satisfy 0 ≤ ε ≤ 1",
+                "actuator.stroke",
+                a.stroke,
+                &format!("must be smaller than actuator.air_gap = {}", a.air_gap),
             ));
+        }
+        if !(0.0..=1.0).contains(&a.stop_restitution) {
+            return Err(invalid("actuator.stop_restitution", a.stop_restitution, "must satisfy 0 ≤ ε ≤ 1"));
         }
         let t = &self.timing;
         positive("timing.dt_plant", t.dt_plant)?;
@@ -194,28 +166,18 @@ impl Scenario {
             return Err(invalid(
                 "timing.dt_controller",
                 t.dt_controller,
-                &format!(
-                    "must be an integer multiple N ≥ 1 of timing.dt_plant = {}",
-                    t.dt_plant
-                ),
+                &format!("must be an integer multiple N ≥ 1 of timing.dt_plant = {}", t.dt_plant),
             ));
         }
         positive("timing.t_end", t.t_end)?;
         if t.t_end <= u.t_on {
-            return Err(invalid(
-                "timing.t_end",
-                t.t_end,
-                &format!("must be later than unbalance.t_on = {}", u.t_on),
-            ));
+            return Err(invalid("timing.t_end", t.t_end, &format!("must be later than unbalance.t_on = {}", u.t_on)));
         }
         if !is_multiple(t.t_end, t.dt_controller) {
             return Err(invalid(
                 "timing.t_end",
                 t.t_end,
-                &format!(
-                    "must be a multiple of timing.dt_controller = {}",
-                    t.dt_controller
-                ),
+                &format!("must be a multiple of timing.dt_controller = {}", t.dt_controller),
             ));
         }
         let v = &self.solver;
@@ -223,18 +185,10 @@ impl Scenario {
         positive("solver.velocity_tolerance", v.velocity_tolerance)?;
         positive("solver.impulse_tolerance", v.impulse_tolerance)?;
         if v.max_iterations == 0 {
-            return Err(invalid(
-                "solver.max_iterations",
-                v.max_iterations,
-                "must be ≥ 1",
-            ));
+            return Err(invalid("solver.max_iterations", v.max_iterations, "must be ≥ 1"));
         }
         if !(v.r_factor > 0.0 && v.r_factor < 2.0) {
-            return Err(invalid(
-                "solver.r_factor",
-                v.r_factor,
-                "must satisfy 0 < α < 2",
-            ));
+            return Err(invalid("solver.r_factor", v.r_factor, "must satisfy 0 < α < 2"));
         }
         positive("reduction.cutoff_hz", self.reduction.cutoff_hz)?;
         let m = &self.metrics;
@@ -243,10 +197,7 @@ impl Scenario {
             return Err(invalid(
                 "metrics.steady_window",
                 m.steady_window,
-                &format!(
-                    "must fit between unbalance.t_on and timing.t_end ({} s)",
-                    t.t_end - u.t_on
-                ),
+                &format!("must fit between unbalance.t_on and timing.t_end ({} s)", t.t_end - u.t_on),
             ));
         }
         non_negative("metrics.contact_threshold", m.contact_threshold)?;

@@ -1,0 +1,17 @@
+//! The two-phase auxiliary-bearing controller of Ginzinger & Ulbrich (DESIGN.md §4): automatic
+//! activation, phase 1 soft approach, phase 2 permanent contact, feedback linearisation of the
+//! electromagnetic actuators. A pure step function; the in-process loop and the controller
+//! binary both call it, nothing else differs.
+
+pub mod actuator_model;
+pub mod geometry;
+pub mod params;
+pub mod positioner;
+pub mod ring_loop;
+pub mod two_phase;
+
+pub use actuator_model::ActuatorModel;
+pub use params::{ControllerParameters, ParameterError};
+pub use positioner::RingPositioner;
+pub use ring_loop::RingLoop;
+pub use two_phase::{ControllerConfig, ControllerState, Phase, StepReport};

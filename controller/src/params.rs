@@ -1,0 +1,143 @@
+//! Controller parameters: the `[controller]` section of a scenario (RIG.md "Controller starting
+//! point"), each with unit and default.
+
+use serde::{Deserialize, Serialize};
+
+use crate::ring_loop::RingLoop;
+
+/// The two-phase controller's tuning. Symbols as in the paper (DESIGN.md §2).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerParameters {
+    /// Activation threshold r_limit on |r_N| [m] (default 1.5e-4).
+    pub r_limit: f64,
+    /// Phase 1 approach-speed law v_pmax = A e^{α|r_r|}: A [m/s] (default 1e-3).
+    pub approach_a: f64,
+    /// α [1/m] (default 3000).
+    pub approach_alpha: f64,
+    /// Phase 2 desired permanent contact force f_perm [N] (default 10).
+    pub f_perm: f64,
+    /// Phase 2 conversion coefficient K_P [N/m] (default 4.5e4 = m_a k_p: the position loop's
+    /// stiffness, so that the commanded overlap f_perm/K_P gives about f_perm).
+    pub k_p: f64,
+    /// Ring position loop after feedback linearisation, proportional gain [1/s²] (default 9e4).
+    pub position_kp: f64,
+    /// Ring position loop, derivative gain [1/s] (default 1200).
+    pub position_kd: f64,
+    /// Per-axis limit of the ring target, well inside the ±1 mm stroke [m] (default 5e-4).
+    pub target_limit: f64,
+    /// Our remedy for the singularity at the origin: below this |r_r| the target angle φ_r is
+    /// held at its last value [m] (default 5e-5).
+    pub hold_radius: f64,
+    /// Phase 2 starts when |r_N| ≥ δ0 − this [m] (default 1e-6).
+    pub contact_tolerance: f64,
+    /// Guidance-friction compensation F_fric tanh(ẋ/v): v [m/s] (default 1e-3).
+    pub friction_velocity: f64,
+    /// Let the ring target cross the centre (the paper's law taken literally, a negative
+    /// radius) instead of holding it at the centre while |r_r| < |r_N,des| (default false).
+    pub centre_crossing: bool,
+    /// Soft stop of the position loop: beyond this |x| per axis [m] (default 6e-4) …
+    pub soft_stop_start: f64,
+    /// … the loop adds this stiffness [1/s²] (default 0: off).
+    pub soft_stop_kp: f64,
+    /// Phase 2 contact force rising with the rotor's orbit (our extension): f_des = f_perm +
+    /// orbit_stiffness·(|r_r| − orbit_radius)⁺ [N/m] (default 0: the paper's constant f_perm).
+    pub orbit_stiffness: f64,
+    /// Orbit radius above which the contact force rises [m] (default 3e-4).
+    pub orbit_radius: f64,
+    /// Phase 2 builds the contact force up linearly over this time after first contact instead
+    /// of commanding it as a step (our extension) [s] (default 0: a step, as the paper).
+    pub contact_ramp: f64,
+}
+
+impl Default for ControllerParameters {
+    fn default() -> Self {
+        Self {
+            r_limit: 1.5e-4,
+            approach_a: 1e-3,
+            approach_alpha: 3000.0,
+            f_perm: 10.0,
+            k_p: 4.5e4,
+            position_kp: 9e4,
+            position_kd: 1200.0,
+            target_limit: 5e-4,
+            hold_radius: 5e-5,
+            contact_tolerance: 1e-6,
+            friction_velocity: 1e-3,
+            centre_crossing: false,
+            soft_stop_start: 6e-4,
+            soft_stop_kp: 0.0,
+            orbit_stiffness: 0.0,
+            orbit_radius: 3e-4,
+            contact_ramp: 0.0,
+        }
+    }
+}
+
+/// A parameter broke a rule: names the key (below `controller.`), the value and the rule.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ParameterError {
+    #[error("`controller.{key}`: {message}")]
+    Field { key: String, message: String },
+    #[error("`controller.{key}` = {value}: {rule}")]
+    Invalid { key: String, value: f64, rule: String },
+}
+
+impl ControllerParameters {
+    /// The ring position loop these parameters describe.
+    pub fn ring_loop(&self) -> RingLoop {
+        RingLoop {
+            kp: self.position_kp,
+            kd: self.position_kd,
+            soft_stop_start: self.soft_stop_start,
+            soft_stop_kp: self.soft_stop_kp,
+            friction_velocity: self.friction_velocity,
+        }
+    }
+
+    /// Typed parameters from the `[controller]` table (defaults filled in), validated.
+    pub fn from_table(table: &toml::Table) -> Result<Self, ParameterError> {
+        let p: Self = serde_path_to_error::deserialize(toml::Value::Table(table.clone())).map_err(|e| {
+            let key = e.path().to_string();
+            ParameterError::Field {
+                key,
+                message: e.into_inner().to_string().lines().next().unwrap_or_default().to_string(),
+            }
+        })?;
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// The parameters as a TOML table (for `--print`).
+    pub fn to_table(&self) -> toml::Table {
+        toml::Table::try_from(self).expect("parameters always serialise")
+    }
+
+    /// Checks the rules.
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        let rule = |key: &str, value: f64, ok: bool, rule: &str| {
+            if ok && value.is_finite() {
+                Ok(())
+            } else {
+                Err(ParameterError::Invalid { key: key.into(), value, rule: rule.into() })
+            }
+        };
+        rule("r_limit", self.r_limit, self.r_limit > 0.0, "must be > 0")?;
+        rule("approach_a", self.approach_a, self.approach_a > 0.0, "must be > 0")?;
+        rule("approach_alpha", self.approach_alpha, self.approach_alpha >= 0.0, "must be ≥ 0")?;
+        rule("f_perm", self.f_perm, self.f_perm >= 0.0, "must be ≥ 0")?;
+        rule("k_p", self.k_p, self.k_p > 0.0, "must be > 0")?;
+        rule("position_kp", self.position_kp, self.position_kp > 0.0, "must be > 0")?;
+        rule("position_kd", self.position_kd, self.position_kd >= 0.0, "must be ≥ 0")?;
+        rule("target_limit", self.target_limit, self.target_limit > 0.0, "must be > 0")?;
+        rule("hold_radius", self.hold_radius, self.hold_radius >= 0.0, "must be ≥ 0")?;
+        rule("contact_tolerance", self.contact_tolerance, self.contact_tolerance >= 0.0, "must be ≥ 0")?;
+        rule("friction_velocity", self.friction_velocity, self.friction_velocity > 0.0, "must be > 0")?;
+        rule("soft_stop_start", self.soft_stop_start, self.soft_stop_start > 0.0, "must be > 0")?;
+        rule("soft_stop_kp", self.soft_stop_kp, self.soft_stop_kp >= 0.0, "must be ≥ 0")?;
+        rule("orbit_stiffness", self.orbit_stiffness, self.orbit_stiffness >= 0.0, "must be ≥ 0")?;
+        rule("orbit_radius", self.orbit_radius, self.orbit_radius >= 0.0, "must be ≥ 0")?;
+        rule("contact_ramp", self.contact_ramp, self.contact_ramp >= 0.0, "must be ≥ 0")?;
+        Ok(())
+    }
+}

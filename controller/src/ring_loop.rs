@@ -1,0 +1,56 @@
+//! The ring position loop after feedback linearisation (DESIGN.md §4), one axis at a time:
+//! a PD law gives the desired acceleration, the desired force adds the return spring and the
+//! guidance friction, and the exact inverse of the magnet law gives the current.
+
+use crate::actuator_model::ActuatorModel;
+
+/// Gains and limits of the loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RingLoop {
+    /// Proportional gain k_p [1/s²].
+    pub kp: f64,
+    /// Derivative gain k_d [1/s].
+    pub kd: f64,
+    /// Soft stop: beyond this |x| [m] …
+    pub soft_stop_start: f64,
+    /// … this extra stiffness [1/s²] (0: off).
+    pub soft_stop_kp: f64,
+    /// Friction compensation F_fric tanh(ẋ/v): v [m/s].
+    pub friction_velocity: f64,
+}
+
+/// One axis' result.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxisCommand {
+    /// Desired actuator force [N].
+    pub force: f64,
+    /// Control current command [A], within ±i0.
+    pub current: f64,
+    /// Whether the current had to be limited.
+    pub saturated: bool,
+}
+
+impl RingLoop {
+    /// The command for one axis at ring position `x` and velocity `velocity`, to follow
+    /// `target` moving at `target_velocity`. The command acts over [t_{k+1}, t_{k+2}], so the
+    /// stiffness cancellation uses the ring predicted to the middle of that period, 1.5 ΔtC on.
+    pub fn axis(
+        &self,
+        model: &ActuatorModel,
+        dt: f64,
+        target: f64,
+        target_velocity: f64,
+        x: f64,
+        velocity: f64,
+    ) -> AxisCommand {
+        let x_acting = x + 1.5 * dt * velocity;
+        let beyond = (x_acting.abs() - self.soft_stop_start).max(0.0) * x_acting.signum();
+        let acceleration =
+            self.kp * (target - x_acting) + self.kd * (target_velocity - velocity) - self.soft_stop_kp * beyond;
+        let force = model.ring_mass * acceleration
+            + model.return_stiffness * x_acting
+            + model.guidance_friction * (velocity / self.friction_velocity).tanh();
+        let (current, saturated) = model.saturated_current(force, x_acting);
+        AxisCommand { force, current, saturated }
+    }
+}
