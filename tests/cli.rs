@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 const PASSIVE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/passive-500rpm.toml");
+const ACTIVE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/active-500rpm.toml");
 
 fn rubsim(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_rubsim")).args(args).output().expect("rubsim runs")
@@ -112,11 +113,12 @@ fn a_short_passive_run_writes_the_summary_and_a_bit_identical_timeseries() {
     let csv = std::fs::read_to_string(a.join("timeseries.csv")).unwrap();
     assert_eq!(csv, std::fs::read_to_string(b.join("timeseries.csv")).unwrap(), "two identical runs diverged");
     let mut lines = csv.lines();
-    assert!(lines
-        .next()
-        .unwrap()
-        .starts_with("t_s,rotor_x_m,rotor_y_m,ring_x_m,ring_y_m,shaft_max_deflection_m,contact_force_n"));
-    assert_eq!(lines.count(), 7000, "one row per controller period");
+    let header = lines.next().unwrap();
+    assert!(header.starts_with("t_s,rotor_x_m,rotor_y_m,ring_x_m,ring_y_m,shaft_max_deflection_m,contact_force_n"));
+    let columns = header.split(',').count();
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 7000, "one row per controller period");
+    assert!(rows.iter().all(|r| r.split(',').count() == columns), "a row does not match the header");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(a.join("summary.json")).unwrap()).unwrap();
     for key in [
@@ -169,4 +171,81 @@ fn modes_json_has_free_and_pinned_lists_sorted_by_frequency() {
     assert!(first("pinned") > first("free"));
     let bad = rubsim(&["modes", PASSIVE, "--speeds", "abc"]);
     assert_eq!(bad.status.code(), Some(2));
+}
+
+#[test]
+fn the_active_scenario_checks_and_rejects_bad_controller_values() {
+    let o = rubsim(&["check", ACTIVE, "--print"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.contains("[controller]") && text.contains("centre_crossing = false"), "{text}");
+    for (set, needles) in [
+        ("controller.k_p=-1", &["controller.k_p", "-1", "> 0"][..]),
+        ("controller.stiffness=1", &["controller", "unknown field `stiffness`"][..]),
+        ("actuator.stroke=3e-3", &["actuator.stroke", "air_gap"][..]),
+    ] {
+        let o = rubsim(&["check", ACTIVE, "--set", set]);
+        assert_eq!(o.status.code(), Some(2), "--set {set}: {}", stderr(&o));
+        for n in needles {
+            assert!(stderr(&o).contains(n), "--set {set}: `{n}` missing from {}", stderr(&o));
+        }
+    }
+    // The two-process mode is not built yet: an active run says so instead of running.
+    let dir = temp_dir("active-mode");
+    let o = rubsim(&["run", ACTIVE, "--out", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--in-process"));
+}
+
+#[test]
+fn compare_reports_the_reductions_of_an_active_run_against_a_passive_one() {
+    let dir = temp_dir("compare");
+    let short = ["--set", "unbalance.t_on=0.1", "--set", "timing.t_end=1.2"];
+    let (p, a) = (dir.join("passive"), dir.join("active"));
+    let mut args = vec!["run", PASSIVE, "--out", p.to_str().unwrap()];
+    args.extend_from_slice(&short);
+    assert!(rubsim(&args).status.success());
+    let mut args = vec!["run", ACTIVE, "--in-process", "--out", a.to_str().unwrap()];
+    args.extend_from_slice(&short);
+    let o = rubsim(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("forward"));
+    let o = rubsim(&["compare", p.to_str().unwrap(), a.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(table.contains("peak contact force") && table.contains("−85 %"), "{table}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("comparison.json")).unwrap()).unwrap();
+    let rows = json["rows"].as_array().unwrap();
+    let peak = rows.iter().find(|r| r["metric"] == "peak contact force").unwrap();
+    assert_eq!(peak["meets_paper"], true, "{peak}");
+    let missing = rubsim(&["compare", p.to_str().unwrap(), dir.join("nowhere").to_str().unwrap()]);
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(stderr(&missing).contains("nowhere"));
+}
+
+#[test]
+fn paper_runs_both_experiments_and_writes_the_figures() {
+    let dir = temp_dir("paper");
+    let o = rubsim(&[
+        "paper",
+        "--passive",
+        PASSIVE,
+        "--active",
+        ACTIVE,
+        "--out",
+        dir.to_str().unwrap(),
+        "--set",
+        "unbalance.t_on=0.1",
+        "--set",
+        "timing.t_end=1.2",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in ["comparison.json", "passive/summary.json", "active/timeseries.csv"] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    for f in ["fig1-contact-force.svg", "fig2-shaft-deflection.svg", "fig3-whirl.svg", "fig4-active-orbits.svg"] {
+        let svg = std::fs::read_to_string(dir.join(f)).unwrap();
+        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>") && svg.contains("<path d=\"M"), "{f}");
+    }
 }

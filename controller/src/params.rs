@@ -31,7 +31,7 @@ pub struct ControllerParameters {
     pub hold_radius: f64,
     /// Phase 2 starts when |r_N| ≥ δ0 − this [m] (default 1e-6).
     pub contact_tolerance: f64,
-    /// Guidance-friction compensation F_fric tanh(ẋ/v): v [m/s] (default 1e-3).
+    /// Velocity scale v of the guidance-friction compensation [m/s] (default 1e-3).
     pub friction_velocity: f64,
     /// Let the ring target cross the centre (the paper's law taken literally, a negative
     /// radius) instead of holding it at the centre while |r_r| < |r_N,des| (default false).

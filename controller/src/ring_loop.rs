@@ -15,7 +15,7 @@ pub struct RingLoop {
     pub soft_stop_start: f64,
     /// … this extra stiffness [1/s²] (0: off).
     pub soft_stop_kp: f64,
-    /// Friction compensation F_fric tanh(ẋ/v): v [m/s].
+    /// Velocity scale v of the friction compensation [m/s].
     pub friction_velocity: f64,
 }
 
@@ -47,10 +47,23 @@ impl RingLoop {
         let beyond = (x_acting.abs() - self.soft_stop_start).max(0.0) * x_acting.signum();
         let acceleration =
             self.kp * (target - x_acting) + self.kd * (target_velocity - velocity) - self.soft_stop_kp * beyond;
-        let force = model.ring_mass * acceleration
-            + model.return_stiffness * x_acting
-            + model.guidance_friction * (velocity / self.friction_velocity).tanh();
+        let demand = model.ring_mass * acceleration;
+        let force = demand + model.return_stiffness * x_acting + self.friction_compensation(model, velocity, demand);
         let (current, saturated) = model.saturated_current(force, x_acting);
         AxisCommand { force, current, saturated }
+    }
+
+    /// Guidance friction, compensated along the sliding direction while the ring moves and along
+    /// the loop's demand while it rests, blended smoothly by λ = tanh(|ẋ|/v): a velocity-only
+    /// compensation vanishes at rest and leaves a dead band of F_fric/(m k_p) around the target.
+    /// At rest the full compensation is reached once the demand exceeds F_fric/30, which leaves a
+    /// dead band of about F_fric/(20 m k_p).
+    fn friction_compensation(&self, model: &ActuatorModel, velocity: f64, demand: f64) -> f64 {
+        let f = model.guidance_friction;
+        if f == 0.0 {
+            return 0.0;
+        }
+        let lambda = (velocity.abs() / self.friction_velocity).tanh();
+        f * (lambda * (velocity / self.friction_velocity).tanh() + (1.0 - lambda) * (30.0 * demand / f).tanh())
     }
 }

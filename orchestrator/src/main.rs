@@ -3,8 +3,10 @@
 //! Exit codes: 0 success, 1 a run or I/O failed, 2 bad input (scenario, `--set`, arguments).
 
 mod compare;
+mod figures;
 mod modes;
 mod output;
+mod paper;
 mod robustness;
 mod run;
 mod setup;
@@ -51,6 +53,22 @@ enum Command {
         /// Run the controller library inside the plant's process (same A/B timing).
         #[arg(long)]
         in_process: bool,
+    },
+    /// The paper's experiment: the passive and the active run of the reference rig (the
+    /// controller in this process), their comparison, and the figures, into DIR.
+    Paper {
+        /// Passive scenario.
+        #[arg(long, default_value = "scenarios/passive-500rpm.toml")]
+        passive: PathBuf,
+        /// Active scenario.
+        #[arg(long, default_value = "scenarios/active-500rpm.toml")]
+        active: PathBuf,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+        /// Override a value in both scenarios (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
     },
     /// Compare a passive and an active run: peak and RMS contact force, deflections, whirl.
     Compare {
@@ -156,12 +174,25 @@ fn dispatch(command: Command) -> Result<(), Failure> {
             let metrics = run::run(&s, controller, &scenario.scenario, &out)?;
             run::report(&s, &metrics, &out);
         }
+        Command::Paper { passive, active, out, overrides } => {
+            let p = Scenario::load(&passive, &overrides)?;
+            let a = Scenario::load(&active, &overrides)?;
+            for s in [&p, &a] {
+                setup::controller_config(s)?;
+            }
+            paper::paper(&p, &a, &passive, &active, &out)?;
+        }
         Command::Robustness { passive, active, out, jobs, overrides } => {
+            // Bad input fails here, once, before any run starts.
+            for file in [&passive, &active] {
+                setup::controller_config(&Scenario::load(file, &overrides)?)?;
+            }
             robustness::robustness(&passive, &active, &overrides, &out, jobs)?;
         }
         Command::Compare { passive, active, json } => {
             let json = json.unwrap_or_else(|| active.join("comparison.json"));
-            compare::compare(&passive, &active, &json)?;
+            // Both directories are the user's input: a missing or foreign summary is bad input.
+            compare::compare(&passive, &active, &json).map_err(|e| Failure::Input(format!("{e:#}")))?;
         }
         Command::Check { scenario, print } => {
             let s = scenario.load()?;

@@ -78,10 +78,6 @@ pub fn robustness(passive: &Path, active: &Path, overrides: &[String], out: &Pat
         o.push(format!("contact.mu={mu:?}"));
         Ok(Scenario::load(file, &o)?)
     };
-    // Check both scenarios before starting the threads: bad input fails once, up front.
-    for file in [passive, active] {
-        setup::controller_config(&load(file, FORCES[0], FRICTIONS[0])?)?;
-    }
     let results: Mutex<Vec<Option<anyhow::Result<RunMetrics>>>> = Mutex::new((0..runs.len()).map(|_| None).collect());
     let next = AtomicUsize::new(0);
     std::thread::scope(|scope| {

@@ -1,0 +1,208 @@
+//! Figures of a run as SVG: line charts and orbits, written directly (text is left to the
+//! viewer, so no font is needed to build or run). Dense series are reduced to the minimum and
+//! maximum per pixel column, so spikes such as impacts survive.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// One curve.
+pub struct Series<'a> {
+    /// Legend text.
+    pub label: &'a str,
+    /// SVG colour.
+    pub color: &'a str,
+    /// (x, y) points, x increasing for line charts.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// A chart: title, axis labels, curves, and optional equal axis scales (orbits).
+pub struct Chart<'a> {
+    /// Title.
+    pub title: &'a str,
+    /// x-axis label with unit.
+    pub x_label: &'a str,
+    /// y-axis label with unit.
+    pub y_label: &'a str,
+    /// Curves.
+    pub series: Vec<Series<'a>>,
+    /// Equal scales on both axes, and curves drawn as paths in order (orbits).
+    pub equal_axes: bool,
+}
+
+const WIDTH: f64 = 900.0;
+const HEIGHT: f64 = 520.0;
+const LEFT: f64 = 90.0;
+const RIGHT: f64 = 20.0;
+const TOP: f64 = 50.0;
+const BOTTOM: f64 = 60.0;
+
+/// "Nice" tick positions covering [lo, hi].
+fn ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let span = (hi - lo).max(f64::MIN_POSITIVE);
+    let raw = span / 6.0;
+    let magnitude = 10f64.powf(raw.log10().floor());
+    let step =
+        [1.0, 2.0, 5.0, 10.0].iter().map(|m| m * magnitude).find(|s| span / s <= 7.0).unwrap_or(10.0 * magnitude);
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step).floor() as i64;
+    (first..=last).map(|i| i as f64 * step).collect()
+}
+
+impl Chart<'_> {
+    /// Writes the chart to `path`.
+    pub fn write(&self, path: &Path) -> std::io::Result<()> {
+        let all = || self.series.iter().flat_map(|s| s.points.iter());
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+        for &(x, y) in all() {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+        if !x0.is_finite() {
+            (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+        }
+        let pad = 0.05 * (y1 - y0).max(1e-12);
+        (y0, y1) = (y0 - pad, y1 + pad);
+        let (pw, ph) = (WIDTH - LEFT - RIGHT, HEIGHT - TOP - BOTTOM);
+        if self.equal_axes {
+            let scale = ((x1 - x0) / pw).max((y1 - y0) / ph);
+            let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+            (x0, x1) = (cx - 0.5 * scale * pw, cx + 0.5 * scale * pw);
+            (y0, y1) = (cy - 0.5 * scale * ph, cy + 0.5 * scale * ph);
+        }
+        let px = |x: f64| LEFT + (x - x0) / (x1 - x0).max(f64::MIN_POSITIVE) * pw;
+        let py = |y: f64| TOP + ph - (y - y0) / (y1 - y0).max(f64::MIN_POSITIVE) * ph;
+        let mut svg = String::new();
+        let _ = writeln!(
+            svg,
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{HEIGHT}" font-family="sans-serif" font-size="13">"#
+        );
+        let _ = writeln!(svg, r#"<rect width="100%" height="100%" fill="white"/>"#);
+        let _ = writeln!(
+            svg,
+            r#"<text x="{}" y="28" font-size="16" text-anchor="middle">{}</text>"#,
+            WIDTH / 2.0,
+            self.title
+        );
+        for t in ticks(x0, x1) {
+            let x = px(t);
+            let _ = writeln!(svg, r##"<line x1="{x:.1}" y1="{TOP}" x2="{x:.1}" y2="{}" stroke="#ddd"/>"##, TOP + ph);
+            let _ = writeln!(
+                svg,
+                r#"<text x="{x:.1}" y="{}" text-anchor="middle">{}</text>"#,
+                TOP + ph + 18.0,
+                format_tick(t)
+            );
+        }
+        for t in ticks(y0, y1) {
+            let y = py(t);
+            let _ = writeln!(svg, r##"<line x1="{LEFT}" y1="{y:.1}" x2="{}" y2="{y:.1}" stroke="#ddd"/>"##, LEFT + pw);
+            let _ = writeln!(
+                svg,
+                r#"<text x="{}" y="{:.1}" text-anchor="end">{}</text>"#,
+                LEFT - 6.0,
+                y + 4.0,
+                format_tick(t)
+            );
+        }
+        let _ = writeln!(svg, r#"<rect x="{LEFT}" y="{TOP}" width="{pw}" height="{ph}" fill="none" stroke="black"/>"#);
+        let _ = writeln!(
+            svg,
+            r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#,
+            LEFT + pw / 2.0,
+            HEIGHT - 15.0,
+            self.x_label
+        );
+        let _ = writeln!(
+            svg,
+            r#"<text x="20" y="{}" text-anchor="middle" transform="rotate(-90 20 {})">{}</text>"#,
+            TOP + ph / 2.0,
+            TOP + ph / 2.0,
+            self.y_label
+        );
+        let legend_height = 18.0 * self.series.len() as f64 + 8.0;
+        let _ = writeln!(
+            svg,
+            r##"<rect x="{}" y="{}" width="185" height="{legend_height}" fill="white" fill-opacity="0.85" stroke="#bbb"/>"##,
+            LEFT + pw - 195.0,
+            TOP + 6.0
+        );
+        for (i, s) in self.series.iter().enumerate() {
+            let points = if self.equal_axes { s.points.clone() } else { min_max_per_column(&s.points, x0, x1, pw) };
+            let mut d = String::new();
+            for (j, &(x, y)) in points.iter().enumerate() {
+                let _ = write!(d, "{}{:.1},{:.1} ", if j == 0 { "M" } else { "L" }, px(x), py(y));
+            }
+            let _ = writeln!(svg, r#"<path d="{d}" fill="none" stroke="{}" stroke-width="1.2"/>"#, s.color);
+            let ly = TOP + 18.0 + 18.0 * i as f64;
+            let _ = writeln!(
+                svg,
+                r#"<line x1="{}" y1="{ly}" x2="{}" y2="{ly}" stroke="{}" stroke-width="3"/>"#,
+                LEFT + pw - 190.0,
+                LEFT + pw - 165.0,
+                s.color
+            );
+            let _ = writeln!(svg, r#"<text x="{}" y="{}">{}</text>"#, LEFT + pw - 158.0, ly + 4.0, s.label);
+        }
+        svg.push_str("</svg>\n");
+        std::fs::write(path, svg)
+    }
+}
+
+fn format_tick(t: f64) -> String {
+    let s = format!("{t:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.into()
+    }
+}
+
+/// Keeps, per pixel column, the first point and the column's minimum and maximum in x order.
+fn min_max_per_column(points: &[(f64, f64)], x0: f64, x1: f64, width: f64) -> Vec<(f64, f64)> {
+    let columns = width.ceil() as usize;
+    if points.len() <= 4 * columns {
+        return points.to_vec();
+    }
+    let mut out = Vec::with_capacity(3 * columns);
+    let column = |x: f64| (((x - x0) / (x1 - x0)) * width) as usize;
+    let mut start = 0;
+    while start < points.len() {
+        let c = column(points[start].0);
+        let mut end = start;
+        while end < points.len() && column(points[end].0) == c {
+            end += 1;
+        }
+        let chunk = &points[start..end];
+        let lo = chunk.iter().copied().min_by(|a, b| a.1.total_cmp(&b.1)).expect("non-empty");
+        let hi = chunk.iter().copied().max_by(|a, b| a.1.total_cmp(&b.1)).expect("non-empty");
+        out.push(chunk[0]);
+        let (a, b) = if lo.0 <= hi.0 { (lo, hi) } else { (hi, lo) };
+        out.push(a);
+        out.push(b);
+        start = end;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ticks_cover_the_range_with_round_steps() {
+        assert_eq!(ticks(0.0, 1.0), vec![0.0, 0.2, 0.4, 0.6000000000000001, 0.8, 1.0]);
+        let t = ticks(-3.2e-4, 3.2e-4);
+        assert!(t.len() >= 3 && t.iter().all(|x| x.abs() <= 3.2e-4));
+    }
+
+    #[test]
+    fn decimation_keeps_the_spikes() {
+        let points: Vec<(f64, f64)> = (0..100_000).map(|i| (i as f64, if i == 54_321 { 9.0 } else { 0.0 })).collect();
+        let reduced = min_max_per_column(&points, 0.0, 100_000.0, 800.0);
+        assert!(reduced.len() < 3000);
+        assert!(reduced.iter().any(|p| p.1 == 9.0));
+    }
+}
