@@ -249,3 +249,70 @@ fn paper_runs_both_experiments_and_writes_the_figures() {
         assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>") && svg.contains("<path d=\"M"), "{f}");
     }
 }
+
+/// A step that does not converge stops the run with its time and step; everything recorded
+/// until then stays on disk, and the summary says the run failed.
+#[test]
+fn a_failing_run_names_time_and_step_and_keeps_its_records() {
+    let dir = temp_dir("fail");
+    let o = rubsim(&[
+        "run",
+        PASSIVE,
+        "--out",
+        dir.to_str().unwrap(),
+        "--set",
+        "unbalance.t_on=0.1",
+        "--set",
+        "timing.t_end=0.7",
+        "--set",
+        "metrics.steady_window=0.3",
+        "--set",
+        "solver.max_iterations=2",
+        "--set",
+        "solver.r_factor=0.05",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("did not converge") && e.contains("t = ") && e.contains("step") && e.contains("rotor-ring"),
+        "{e}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "failed");
+    assert!(summary["error"].as_str().unwrap().contains("did not converge"));
+    let rows = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap().lines().count() - 1;
+    // Contact starts about 13 ms after the onset at 0.1 s: the rows up to there are kept.
+    assert!(rows >= 1000 && rows < 7000, "{rows} rows kept");
+    assert!((summary["performance"]["simulated_s"].as_f64().unwrap() - rows as f64 * 1e-4).abs() < 1e-12);
+}
+
+#[test]
+fn a_run_up_profile_runs_and_the_encoder_follows_it() {
+    let dir = temp_dir("profile");
+    let o = rubsim(&[
+        "run",
+        PASSIVE,
+        "--out",
+        dir.to_str().unwrap(),
+        "--set",
+        "spin.profile=[[0.0, 0.0], [0.5, 500.0]]",
+        "--set",
+        "unbalance.t_on=0.2",
+        "--set",
+        "timing.t_end=0.8",
+        "--set",
+        "metrics.steady_window=0.2",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    let row = csv.lines().nth(1 + 5000).unwrap();
+    let fields: Vec<f64> = row.split(',').map(|v| v.parse().unwrap()).collect();
+    // φ(0.5 s) = ∫ Ω dt over a linear run-up to 500 rpm = ½ · 0.5 s · 52.36 rad/s.
+    let expected = 0.5 * 0.5 * 500.0 * std::f64::consts::TAU / 60.0;
+    assert_eq!(fields[0], 0.5);
+    assert!((fields[8] - expected).abs() < 1e-9 * expected, "encoder {} vs {expected}", fields[8]);
+    let bad = rubsim(&["check", PASSIVE, "--set", "spin.profile=[[1.0, 0.0], [0.5, 500.0]]"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(stderr(&bad).contains("spin.profile.1") && stderr(&bad).contains("increasing"));
+}
