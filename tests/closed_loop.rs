@@ -2,7 +2,7 @@
 //! position loop's step response, the active rub against the passive one, the singularity
 //! remedy, and bit-exact determinism.
 
-use controller::{ActuatorModel, ControllerConfig, ControllerParameters, ControllerState, RingPositioner};
+use controller::{ControllerConfig, ControllerParameters, ControllerState, RingPositioner};
 use plant::rig::Rig;
 use plant::run::{run_closed_loop, Sample};
 use plant::scenario::Scenario;
@@ -16,24 +16,8 @@ fn scenario(file: &str, overrides: &[&str]) -> Scenario {
     Scenario::load(std::path::Path::new(file), &o).unwrap()
 }
 
-fn model(s: &Scenario) -> ActuatorModel {
-    ActuatorModel {
-        ring_mass: s.ring.mass,
-        return_stiffness: s.actuator.return_stiffness,
-        guidance_friction: s.actuator.guidance_friction,
-        air_gap: s.actuator.air_gap,
-        bias_current: s.actuator.bias_current,
-        force_constant: s.actuator.force_constant,
-    }
-}
-
 fn two_phase(s: &Scenario) -> ControllerConfig {
-    ControllerConfig {
-        parameters: ControllerParameters::from_table(&s.controller).unwrap(),
-        model: model(s),
-        clearance: s.ring.clearance,
-        dt: s.timing.dt_controller,
-    }
+    rubsim_orchestrator::setup::controller_config(s).unwrap().expect("an active scenario")
 }
 
 fn run(s: &Scenario, controller: &mut dyn FnMut(&SensorFrame) -> ActuatorCommand) -> Vec<Sample> {
@@ -68,7 +52,7 @@ fn ring_position_loop_settles_a_step_within_its_design_time() {
     let step = 2e-4;
     let positioner = RingPositioner {
         ring_loop: ControllerParameters::from_table(&s.controller).unwrap().ring_loop(),
-        model: model(&s),
+        model: two_phase(&s).model,
         target: (step, -0.5 * step),
         dt: s.timing.dt_controller,
     };

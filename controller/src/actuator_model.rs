@@ -53,19 +53,21 @@ impl ActuatorModel {
     }
 }
 
+/// The reference rig's actuator and ring (RIG.md), for the tests.
+#[cfg(test)]
+pub(crate) const RIG: ActuatorModel = ActuatorModel {
+    ring_mass: 0.5,
+    return_stiffness: 6e5,
+    guidance_friction: 2.0,
+    air_gap: 2e-3,
+    bias_current: 1.0,
+    force_constant: 1e-3,
+};
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use proptest::prelude::*;
-
-    pub(crate) const RIG: ActuatorModel = ActuatorModel {
-        ring_mass: 0.5,
-        return_stiffness: 6e5,
-        guidance_friction: 2.0,
-        air_gap: 2e-3,
-        bias_current: 1.0,
-        force_constant: 1e-3,
-    };
 
     proptest! {
         /// The inverted law reproduces the commanded force to 1e-9 relative over the stroke.

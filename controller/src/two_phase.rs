@@ -174,19 +174,11 @@ impl ControllerConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::actuator_model::ActuatorModel;
 
     fn config() -> ControllerConfig {
         ControllerConfig {
             parameters: ControllerParameters::default(),
-            model: ActuatorModel {
-                ring_mass: 0.5,
-                return_stiffness: 6e5,
-                guidance_friction: 2.0,
-                air_gap: 2e-3,
-                bias_current: 1.0,
-                force_constant: 1e-3,
-            },
+            model: crate::actuator_model::RIG,
             clearance: 3e-4,
             dt: 1e-4,
         }

@@ -9,7 +9,8 @@ mod output;
 mod paper;
 mod robustness;
 mod run;
-mod setup;
+
+use rubsim_orchestrator::setup;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -41,6 +42,33 @@ impl ScenarioArgs {
     }
 }
 
+/// The passive and the active scenario of one comparison.
+#[derive(Debug, clap::Args)]
+struct PairArgs {
+    /// Passive scenario.
+    #[arg(long, default_value = "scenarios/passive-500rpm.toml")]
+    passive: PathBuf,
+    /// Active scenario.
+    #[arg(long, default_value = "scenarios/active-500rpm.toml")]
+    active: PathBuf,
+    /// Override a value in both scenarios (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
+}
+
+impl PairArgs {
+    /// Both scenarios, validated with their controller sections: bad input fails here, once,
+    /// before any run starts.
+    fn load(&self) -> Result<(Scenario, Scenario), Failure> {
+        let passive = Scenario::load(&self.passive, &self.overrides)?;
+        let active = Scenario::load(&self.active, &self.overrides)?;
+        for s in [&passive, &active] {
+            setup::controller_config(s)?;
+        }
+        Ok((passive, active))
+    }
+}
+
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Simulate a scenario and write DIR/summary.json and DIR/timeseries.csv.
@@ -57,18 +85,11 @@ enum Command {
     /// The paper's experiment: the passive and the active run of the reference rig (the
     /// controller in this process), their comparison, and the figures, into DIR.
     Paper {
-        /// Passive scenario.
-        #[arg(long, default_value = "scenarios/passive-500rpm.toml")]
-        passive: PathBuf,
-        /// Active scenario.
-        #[arg(long, default_value = "scenarios/active-500rpm.toml")]
-        active: PathBuf,
+        #[command(flatten)]
+        pair: PairArgs,
         /// Output directory.
         #[arg(long)]
         out: PathBuf,
-        /// Override a value in both scenarios (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        overrides: Vec<String>,
     },
     /// Compare a passive and an active run: peak and RMS contact force, deflections, whirl.
     Compare {
@@ -83,21 +104,14 @@ enum Command {
     /// The robustness map of RIG.md: F_u 10–40 N × μ 0.2–0.5, passive and active, judged by
     /// the paper's criteria.
     Robustness {
-        /// Passive scenario.
-        #[arg(long, default_value = "scenarios/passive-500rpm.toml")]
-        passive: PathBuf,
-        /// Active scenario.
-        #[arg(long, default_value = "scenarios/active-500rpm.toml")]
-        active: PathBuf,
+        #[command(flatten)]
+        pair: PairArgs,
         /// Output directory: one run directory per point, and robustness.json.
         #[arg(long)]
         out: PathBuf,
         /// Runs at once.
         #[arg(long, default_value_t = 2)]
         jobs: usize,
-        /// Override a value in both scenarios (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        overrides: Vec<String>,
     },
     /// Validate a scenario without running it.
     Check {
@@ -174,20 +188,13 @@ fn dispatch(command: Command) -> Result<(), Failure> {
             let metrics = run::run(&s, controller, &scenario.scenario, &out)?;
             run::report(&s, &metrics, &out);
         }
-        Command::Paper { passive, active, out, overrides } => {
-            let p = Scenario::load(&passive, &overrides)?;
-            let a = Scenario::load(&active, &overrides)?;
-            for s in [&p, &a] {
-                setup::controller_config(s)?;
-            }
-            paper::paper(&p, &a, &passive, &active, &out)?;
+        Command::Paper { pair, out } => {
+            let (p, a) = pair.load()?;
+            paper::paper(&p, &a, &pair.passive, &pair.active, &out)?;
         }
-        Command::Robustness { passive, active, out, jobs, overrides } => {
-            // Bad input fails here, once, before any run starts.
-            for file in [&passive, &active] {
-                setup::controller_config(&Scenario::load(file, &overrides)?)?;
-            }
-            robustness::robustness(&passive, &active, &overrides, &out, jobs)?;
+        Command::Robustness { pair, out, jobs } => {
+            pair.load()?;
+            robustness::robustness(&pair.passive, &pair.active, &pair.overrides, &out, jobs)?;
         }
         Command::Compare { passive, active, json } => {
             let json = json.unwrap_or_else(|| active.join("comparison.json"));

@@ -7,7 +7,8 @@ use anyhow::Context;
 use plant::scenario::Scenario;
 
 use crate::figures::{Chart, Series};
-use crate::{compare, run, setup};
+use crate::{compare, run};
+use rubsim_orchestrator::setup;
 
 /// Columns of a time series, by header name.
 struct Timeseries {

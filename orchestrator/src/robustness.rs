@@ -11,7 +11,8 @@ use plant::scenario::Scenario;
 use serde::Serialize;
 
 use crate::output::write_json;
-use crate::{run, setup};
+use crate::run;
+use rubsim_orchestrator::setup;
 
 /// Unbalance forces of the map [N].
 pub const FORCES: [f64; 4] = [10.0, 20.0, 30.0, 40.0];
