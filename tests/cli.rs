@@ -316,3 +316,61 @@ fn a_run_up_profile_runs_and_the_encoder_follows_it() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(stderr(&bad).contains("spin.profile.1") && stderr(&bad).contains("increasing"));
 }
+
+fn short_active(out: &Path) -> Output {
+    rubsim(&[
+        "run",
+        ACTIVE,
+        "--in-process",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "unbalance.t_on=0.05",
+        "--set",
+        "timing.t_end=0.6",
+        "--set",
+        "metrics.steady_window=0.2",
+    ])
+}
+
+#[test]
+fn the_sync_log_replays_bit_for_bit_and_reports_the_first_divergence() {
+    let dir = temp_dir("replay");
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    assert!(short_active(&a).status.success());
+    assert!(short_active(&b).status.success());
+    let log = a.join("sync.log");
+    assert_eq!(std::fs::read(&log).unwrap(), std::fs::read(b.join("sync.log")).unwrap(), "two identical runs diverged");
+    let log = log.to_str().unwrap();
+    for what in ["--plant", "--in-process"] {
+        let o = rubsim(&["replay", log, what]);
+        assert!(o.status.success(), "{what}: {}", stderr(&o));
+        assert!(String::from_utf8_lossy(&o.stdout).contains("no divergence in 6000 records"), "{what}");
+    }
+    let o = rubsim(&["replay", log, "--in-process", "--set", "controller.f_perm=10.5"]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(e.contains("first divergence at k = ") && e.contains("t = ") && e.contains("field `current_"), "{e}");
+    // The CSV export has one row per record.
+    let csv = rubsim(&["log", log, "--csv"]);
+    assert!(csv.status.success());
+    assert_eq!(String::from_utf8_lossy(&csv.stdout).lines().count(), 1 + 6000);
+    // A log cut in the middle of a record: the records before it still replay, the damage is named.
+    let bytes = std::fs::read(log).unwrap();
+    let cut = dir.join("cut");
+    std::fs::create_dir_all(&cut).unwrap();
+    std::fs::write(cut.join("sync.log"), &bytes[..bytes.len() - 37]).unwrap();
+    std::fs::copy(a.join("scenario.toml"), cut.join("scenario.toml")).unwrap();
+    let o = rubsim(&["replay", cut.join("sync.log").to_str().unwrap(), "--plant"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("5999 records before the damage agree") && stderr(&o).contains("truncated"),
+        "{}",
+        stderr(&o)
+    );
+    // A log whose scenario beside it was edited is refused.
+    std::fs::write(cut.join("scenario.toml"), "name = \"other\"\n").unwrap();
+    let o = rubsim(&["replay", cut.join("sync.log").to_str().unwrap(), "--plant"]);
+    assert_ne!(o.status.code(), Some(0));
+    assert!(stderr(&o).contains("hash differs"), "{}", stderr(&o));
+}

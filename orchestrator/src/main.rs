@@ -7,6 +7,7 @@ mod figures;
 mod modes;
 mod output;
 mod paper;
+mod replay;
 mod robustness;
 mod run;
 
@@ -113,6 +114,32 @@ enum Command {
         #[arg(long, default_value_t = 2)]
         jobs: usize,
     },
+    /// Replay a sync log: feed one side of the loop with the other side's logged messages and
+    /// compare bit for bit; reports the first divergence.
+    Replay {
+        /// The run's sync.log (its scenario.toml must be beside it).
+        log: PathBuf,
+        /// Drive the plant open loop with the logged commands and compare its sensor frames.
+        #[arg(long, conflicts_with = "in_process")]
+        plant: bool,
+        /// Feed the logged frames to the controller library and compare its commands.
+        #[arg(long)]
+        in_process: bool,
+        /// Change the replayed controller's parameters, e.g. `--set controller.f_perm=12`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+    },
+    /// Export a sync log.
+    Log {
+        /// The sync.log.
+        log: PathBuf,
+        /// As CSV (the only format so far).
+        #[arg(long, required = true)]
+        csv: bool,
+        /// Write to this file instead of standard output.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Validate a scenario without running it.
     Check {
         #[command(flatten)]
@@ -196,6 +223,28 @@ fn dispatch(command: Command) -> Result<(), Failure> {
             pair.load()?;
             robustness::robustness(&pair.passive, &pair.active, &pair.overrides, &out, jobs)?;
         }
+        Command::Replay { log, plant, in_process, overrides } => {
+            if !log.is_file() {
+                return Err(Failure::Input(format!("{}: no such sync log", log.display())));
+            }
+            let report = match (plant, in_process) {
+                (true, _) => replay::replay_plant(&log)?,
+                (false, true) => replay::replay_controller_library(&log, &overrides)?,
+                (false, false) => {
+                    return Err(Failure::Input(
+                        "say what to replay: --plant, or --in-process for the controller library".into(),
+                    ))
+                }
+            };
+            replay::report(if plant { "plant" } else { "controller" }, &report)?;
+        }
+        Command::Log { log, csv: _, out } => match out {
+            Some(path) => {
+                let mut file = std::io::BufWriter::new(std::fs::File::create(&path).map_err(anyhow::Error::from)?);
+                replay::export_csv(&log, &mut file)?;
+            }
+            None => replay::export_csv(&log, &mut std::io::stdout().lock())?,
+        },
         Command::Compare { passive, active, json } => {
             let json = json.unwrap_or_else(|| active.join("comparison.json"));
             // Both directories are the user's input: a missing or foreign summary is bad input.

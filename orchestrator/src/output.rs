@@ -5,6 +5,10 @@ use std::io::{BufWriter, Write};
 use std::path::Path;
 
 use plant::run::Sample;
+use plant::scenario::Scenario;
+use protocol::sync_log::{scenario_hash, LogHeader, LogWriter};
+use protocol::PROTOCOL_VERSION;
+use rubsim_orchestrator::setup;
 
 /// Column header of `timeseries.csv`, units in the names. Row k: state at t_k, force over
 /// [t_k, t_k + ΔtC].
@@ -57,6 +61,20 @@ impl TimeseriesWriter {
     pub fn finish(mut self) -> std::io::Result<()> {
         self.out.flush()
     }
+}
+
+/// Writes the resolved scenario to `DIR/scenario.toml` and opens `DIR/sync.log` with a header
+/// that carries that text's hash, so a replay can check it has the scenario the log was made with.
+pub fn open_sync_log(s: &Scenario, dir: &Path) -> anyhow::Result<LogWriter<BufWriter<File>>> {
+    let text = setup::resolved(s)?.to_toml();
+    std::fs::write(dir.join("scenario.toml"), &text)?;
+    let header = LogHeader {
+        protocol_version: PROTOCOL_VERSION,
+        scenario_hash: scenario_hash(&text),
+        dt_controller: s.timing.dt_controller,
+        steps_per_period: s.steps_per_period(),
+    };
+    Ok(LogWriter::new(BufWriter::new(File::create(dir.join("sync.log"))?), &header)?)
 }
 
 /// Writes pretty JSON.

@@ -12,7 +12,8 @@ use plant::scenario::Scenario;
 use protocol::ActuatorCommand;
 use serde::Serialize;
 
-use crate::output::{write_json, TimeseriesWriter};
+use crate::output::{open_sync_log, write_json, TimeseriesWriter};
+use protocol::sync_log::LogRecord;
 
 #[derive(Debug, Serialize)]
 struct Performance {
@@ -56,6 +57,7 @@ pub fn run(
     std::fs::create_dir_all(out).with_context(|| format!("cannot create output directory {}", out.display()))?;
     let mut rig = Rig::new(s).context("cannot build the rig")?;
     let mut csv = TimeseriesWriter::create(&out.join("timeseries.csv")).context("cannot create timeseries.csv")?;
+    let mut log = open_sync_log(s, out)?;
     let mut samples: Vec<Sample> = Vec::with_capacity(s.periods() as usize);
     let start = Instant::now();
     let mut state = ControllerState::default();
@@ -69,6 +71,7 @@ pub fn run(
     };
     let result = run_closed_loop(&mut rig, s.periods(), &mut control, |sample| {
         samples.push(*sample);
+        log.append(&LogRecord { frame: sample.frame, command: sample.command })?;
         csv.write(sample)
     });
     let wall_s = start.elapsed().as_secs_f64();

@@ -5,8 +5,16 @@
 //! the auxiliary bearing and the shaft encoder. All fields SI; the layout is `#[repr(C)]` so a
 //! controller in another language can read it.
 
+pub mod sync_log;
+
+use serde::{Deserialize, Serialize};
+
+/// Version of the messages and the sync-log format; a peer or a log of another version is
+/// rejected. Bump on any change of a message's fields or meaning.
+pub const PROTOCOL_VERSION: u32 = 1;
+
 /// What the rig's sensors read at t_k.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[repr(C)]
 pub struct SensorFrame {
     /// Controller period index k.
@@ -34,7 +42,7 @@ impl SensorFrame {
 
 /// What the controller commands for period k: the two actuator control currents, applied by the
 /// plant from t_{k+1} and held over one period (DESIGN.md §5).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[repr(C)]
 pub struct ActuatorCommand {
     /// The period index k of the sensor frame this answers.

@@ -1,0 +1,197 @@
+//! `rubsim replay` and `rubsim log`: read a sync log back, feed one side of the loop with the
+//! other side's logged messages, and compare bit for bit.
+
+use std::fs::File;
+use std::io::{BufReader, Write};
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use controller::ControllerState;
+use plant::rig::Rig;
+use plant::scenario::Scenario;
+use protocol::sync_log::{scenario_hash, LogError, LogReader, LogRecord};
+use protocol::{ActuatorCommand, SensorFrame};
+use rubsim_orchestrator::setup;
+
+/// The first field where a replayed message differs from the logged one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Divergence {
+    /// Period index.
+    pub k: u64,
+    /// t_k [s].
+    pub t: f64,
+    /// Field name.
+    pub field: &'static str,
+    /// Logged value.
+    pub logged: f64,
+    /// Replayed value.
+    pub replayed: f64,
+}
+
+/// What a replay found.
+#[derive(Debug)]
+pub struct ReplayReport {
+    /// Records compared.
+    pub records: u64,
+    /// The first divergence, if any.
+    pub divergence: Option<Divergence>,
+    /// Why reading stopped early (a truncated or corrupted log), if it did.
+    pub log_error: Option<LogError>,
+}
+
+fn frame_fields(f: &SensorFrame) -> [(&'static str, f64); 7] {
+    [
+        ("k", f.k as f64),
+        ("t", f.t),
+        ("rotor_x", f.rotor_x),
+        ("rotor_y", f.rotor_y),
+        ("ring_x", f.ring_x),
+        ("ring_y", f.ring_y),
+        ("encoder_angle", f.encoder_angle),
+    ]
+}
+
+fn command_fields(c: &ActuatorCommand) -> [(&'static str, f64); 4] {
+    [("k", c.k as f64), ("current_x", c.current_x), ("current_y", c.current_y), ("phase", c.phase as f64)]
+}
+
+/// The first field whose bits differ.
+fn first_difference<const N: usize>(
+    logged: [(&'static str, f64); N],
+    replayed: [(&'static str, f64); N],
+    k: u64,
+    t: f64,
+) -> Option<Divergence> {
+    logged.iter().zip(replayed.iter()).find(|(a, b)| a.1.to_bits() != b.1.to_bits()).map(|(a, b)| Divergence {
+        k,
+        t,
+        field: a.0,
+        logged: a.1,
+        replayed: b.1,
+    })
+}
+
+/// The log's records up to the first unreadable frame, and the scenario it was made with
+/// (`scenario.toml` beside it, checked against the header's hash).
+fn open(log: &Path, overrides: &[String]) -> anyhow::Result<(Scenario, LogReader<BufReader<File>>)> {
+    let file = File::open(log).with_context(|| format!("cannot open {}", log.display()))?;
+    let reader = LogReader::new(BufReader::new(file)).with_context(|| format!("{}", log.display()))?;
+    let scenario_path: PathBuf = log.with_file_name("scenario.toml");
+    let text = std::fs::read_to_string(&scenario_path)
+        .with_context(|| format!("cannot read the log's scenario {}", scenario_path.display()))?;
+    if scenario_hash(&text) != reader.header.scenario_hash {
+        anyhow::bail!(
+            "{} is not the scenario {} was recorded with (hash differs)",
+            scenario_path.display(),
+            log.display()
+        );
+    }
+    Ok((Scenario::load(&scenario_path, overrides)?, reader))
+}
+
+fn replay(
+    log: &Path,
+    overrides: &[String],
+    mut compare: impl FnMut(&Scenario, &LogRecord) -> anyhow::Result<Option<Divergence>>,
+) -> anyhow::Result<ReplayReport> {
+    let (s, mut reader) = open(log, overrides)?;
+    let mut records = 0;
+    loop {
+        match reader.next_record() {
+            Ok(Some(record)) => {
+                records += 1;
+                if let Some(d) = compare(&s, &record)? {
+                    return Ok(ReplayReport { records, divergence: Some(d), log_error: None });
+                }
+            }
+            Ok(None) => return Ok(ReplayReport { records, divergence: None, log_error: None }),
+            Err(e) => return Ok(ReplayReport { records, divergence: None, log_error: Some(e) }),
+        }
+    }
+}
+
+/// Drives the plant open loop with the logged commands (u_{k−1} applied at t_k) and compares its
+/// sensor frames with the logged y_k.
+pub fn replay_plant(log: &Path) -> anyhow::Result<ReplayReport> {
+    let mut rig: Option<Rig> = None;
+    let mut previous = ActuatorCommand::default();
+    replay(log, &[], |s, record| {
+        if rig.is_none() {
+            rig = Some(Rig::new(s)?);
+        }
+        let rig = rig.as_mut().expect("built above");
+        rig.apply(&previous);
+        let frame = rig.sensor_frame(record.frame.k);
+        let d = first_difference(frame_fields(&record.frame), frame_fields(&frame), record.frame.k, record.frame.t);
+        rig.step_period()?;
+        previous = record.command;
+        Ok(d)
+    })
+}
+
+/// Feeds the logged frames to the controller library configured by the log's scenario (with
+/// `overrides`), and compares its commands with the logged u_k.
+pub fn replay_controller_library(log: &Path, overrides: &[String]) -> anyhow::Result<ReplayReport> {
+    let mut state = ControllerState::default();
+    replay(log, overrides, |s, record| {
+        let config = setup::controller_config(s)?.context("the log's scenario has no controller (a passive run)")?;
+        let (next, command, _) = config.step(&state, &record.frame);
+        state = next;
+        Ok(first_difference(command_fields(&record.command), command_fields(&command), record.frame.k, record.frame.t))
+    })
+}
+
+/// Prints a replay's outcome; an error if it diverged or the log is damaged.
+pub fn report(what: &str, r: &ReplayReport) -> anyhow::Result<()> {
+    match (&r.divergence, &r.log_error) {
+        (Some(d), _) => anyhow::bail!(
+            "{what}: first divergence at k = {}, t = {} s, field `{}`: logged {:e} ({:#018x}), replayed {:e} ({:#018x})",
+            d.k,
+            d.t,
+            d.field,
+            d.logged,
+            d.logged.to_bits(),
+            d.replayed,
+            d.replayed.to_bits()
+        ),
+        (None, Some(e)) => anyhow::bail!("{what}: the {} records before the damage agree bit for bit; then {e}", r.records),
+        (None, None) => {
+            println!("{what}: no divergence in {} records", r.records);
+            Ok(())
+        }
+    }
+}
+
+/// `rubsim log LOG --csv`: every record as a CSV row, then an error if the log is damaged.
+pub fn export_csv(log: &Path, out: &mut dyn Write) -> anyhow::Result<()> {
+    let file = File::open(log).with_context(|| format!("cannot open {}", log.display()))?;
+    let mut reader = LogReader::new(BufReader::new(file)).with_context(|| format!("{}", log.display()))?;
+    writeln!(
+        out,
+        "k,t_s,rotor_x_m,rotor_y_m,ring_x_m,ring_y_m,encoder_angle_rad,command_k,command_x_a,command_y_a,phase"
+    )?;
+    loop {
+        match reader.next_record() {
+            Ok(Some(r)) => {
+                let (f, c) = (&r.frame, &r.command);
+                writeln!(
+                    out,
+                    "{},{},{},{},{},{},{},{},{},{},{}",
+                    f.k,
+                    f.t,
+                    f.rotor_x,
+                    f.rotor_y,
+                    f.ring_x,
+                    f.ring_y,
+                    f.encoder_angle,
+                    c.k,
+                    c.current_x,
+                    c.current_y,
+                    c.phase
+                )?;
+            }
+            Ok(None) => return Ok(()),
+            Err(e) => return Err(e).with_context(|| format!("{}", log.display())),
+        }
+    }
+}
