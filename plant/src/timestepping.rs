@@ -352,12 +352,11 @@ impl MoreauJean {
         self.rheonomic.clear();
         let input = LinkInput { q: &self.qu[..n], spin: omega };
         for (index, link) in self.links.iter().enumerate() {
-            let c = link.constraint(&input);
-            let closed = c.gap.is_none_or(|g| g <= self.params.gap_tolerance);
-            if !closed {
+            if link.gap(&input).is_some_and(|g| g > self.params.gap_tolerance) {
                 self.results[index] = LinkImpulse::default();
                 continue;
             }
+            let c = link.constraint(&input);
             let first_row = self.rows.len();
             for r in 0..c.law.rows() {
                 self.rows.push(c.rows[r]);
@@ -428,11 +427,11 @@ impl MoreauJean {
         for _sweep in 0..3 {
             let mut any = false;
             for link in &self.links {
-                let c = link.constraint(&LinkInput { q: &self.q, spin: omega });
-                let Some(gap) = c.gap.filter(|&g| g < 0.0) else {
+                let input = LinkInput { q: &self.q, spin: omega };
+                let Some(gap) = link.gap(&input).filter(|&g| g < 0.0) else {
                     continue;
                 };
-                let w = c.rows[0];
+                let w = link.constraint(&input).rows[0];
                 // M⁻¹ w into u_free (free again after step 5).
                 self.u_free.fill(0.0);
                 for (d, coeff) in w.entries() {

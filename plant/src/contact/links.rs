@@ -64,6 +64,12 @@ pub trait Link: std::fmt::Debug + Send {
     fn name(&self) -> &str;
     /// The constraint at these positions.
     fn constraint(&self, input: &LinkInput) -> Constraint;
+
+    /// Only the gap at these positions (`None`: an always-active law); a cheap test before
+    /// [`Link::constraint`], which the stepper calls for closed links only.
+    fn gap(&self, input: &LinkInput) -> Option<f64> {
+        self.constraint(input).gap
+    }
 }
 
 /// The rotor's aux disc (radius R) inside the ring (radius R + δ0), DESIGN.md §3.3.
@@ -102,6 +108,11 @@ impl RingContact {
 impl Link for RingContact {
     fn name(&self) -> &str {
         &self.name
+    }
+
+    fn gap(&self, input: &LinkInput) -> Option<f64> {
+        let (x, y) = self.relative_position(input.q);
+        Some(self.clearance - (x * x + y * y).sqrt())
     }
 
     fn constraint(&self, input: &LinkInput) -> Constraint {
@@ -152,6 +163,10 @@ impl Link for LinearContact {
         &self.name
     }
 
+    fn gap(&self, input: &LinkInput) -> Option<f64> {
+        Some(self.normal.dot(input.q) + self.gap_offset)
+    }
+
     fn constraint(&self, input: &LinkInput) -> Constraint {
         let gap = Some(self.normal.dot(input.q) + self.gap_offset);
         match self.tangent {
@@ -185,6 +200,10 @@ pub struct LinearFriction {
 impl Link for LinearFriction {
     fn name(&self) -> &str {
         &self.name
+    }
+
+    fn gap(&self, _input: &LinkInput) -> Option<f64> {
+        None
     }
 
     fn constraint(&self, _input: &LinkInput) -> Constraint {
