@@ -4,7 +4,7 @@
 
 use controller::{ControllerConfig, ControllerParameters, ControllerState, RingPositioner};
 use plant::rig::Rig;
-use plant::run::{run_closed_loop, Sample};
+use plant::run::{run_closed_loop, Computed, Sample};
 use plant::scenario::Scenario;
 use protocol::{ActuatorCommand, SensorFrame};
 
@@ -23,9 +23,9 @@ fn two_phase(s: &Scenario) -> ControllerConfig {
 fn run(s: &Scenario, controller: &mut dyn FnMut(&SensorFrame) -> ActuatorCommand) -> Vec<Sample> {
     let mut rig = Rig::new(s).unwrap();
     let mut samples = Vec::new();
-    run_closed_loop(&mut rig, s.periods(), controller, |x| {
+    run_closed_loop(&mut rig, s.periods(), &mut Computed::new(controller), |x| {
         samples.push(*x);
-        Ok::<(), std::io::Error>(())
+        Ok(())
     })
     .unwrap();
     samples

@@ -6,7 +6,7 @@ use anyhow::Context;
 use serde::Serialize;
 use serde_json::Value;
 
-use crate::output::write_json;
+use plant::record::write_json;
 
 /// The paper's claims: contact force −85 %, rotor deflection −75 % (DESIGN.md §6).
 const PAPER_FORCE_REDUCTION: f64 = 0.85;

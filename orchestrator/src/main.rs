@@ -5,7 +5,6 @@
 mod compare;
 mod figures;
 mod modes;
-mod output;
 mod paper;
 mod replay;
 mod robustness;

@@ -10,8 +10,8 @@ use plant::metrics::RunMetrics;
 use plant::scenario::Scenario;
 use serde::Serialize;
 
-use crate::output::write_json;
 use crate::run;
+use plant::record::write_json;
 use rubsim_orchestrator::setup;
 
 /// Unbalance forces of the map [N].

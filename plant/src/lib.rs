@@ -5,6 +5,7 @@ pub mod actuator;
 pub mod contact;
 pub mod linalg;
 pub mod metrics;
+pub mod record;
 pub mod rig;
 pub mod rotor;
 pub mod run;

@@ -1,6 +1,8 @@
-//! The run loop with the A/B timing of DESIGN.md §5, in one process: at t_k the plant takes
-//! u_{k−1} (B), gives y_k (A) and integrates [t_k, t_{k+1}] while the controller computes u_k.
-//! u_{−1} = 0, so every command acts one controller period late, as at the rig.
+//! The run loop with the A/B timing of DESIGN.md §5: at t_k the plant takes u_{k−1} (B),
+//! publishes y_k (A) and integrates [t_k, t_{k+1}] while the controller computes u_k, which it
+//! collects at t_{k+1}. u_{−1} = 0, so every command acts one controller period late, as at the
+//! rig. The controller is behind [`ControllerLink`]: a library call or another process, the
+//! trajectory is the same.
 
 use protocol::{ActuatorCommand, SensorFrame};
 
@@ -26,32 +28,75 @@ pub struct Sample {
     pub contact_iterations: usize,
 }
 
+/// The controller as the plant sees it.
+pub trait ControllerLink {
+    /// Why the controller could not answer.
+    type Error: std::error::Error + Send + Sync + 'static;
+    /// Synchronisation A: y_k is the controller's from now.
+    fn publish(&mut self, frame: &SensorFrame) -> Result<(), Self::Error>;
+    /// u_k, at t_{k+1}.
+    fn collect(&mut self, k: u64) -> Result<ActuatorCommand, Self::Error>;
+}
+
+/// A controller computed in this process by a function of the frame.
+pub struct Computed<F: FnMut(&SensorFrame) -> ActuatorCommand> {
+    law: F,
+    pending: Option<ActuatorCommand>,
+}
+
+impl<F: FnMut(&SensorFrame) -> ActuatorCommand> Computed<F> {
+    /// Wraps `law`.
+    pub fn new(law: F) -> Self {
+        Self { law, pending: None }
+    }
+}
+
+impl<F: FnMut(&SensorFrame) -> ActuatorCommand> ControllerLink for Computed<F> {
+    type Error = std::convert::Infallible;
+
+    fn publish(&mut self, frame: &SensorFrame) -> Result<(), Self::Error> {
+        self.pending = Some((self.law)(frame));
+        Ok(())
+    }
+
+    fn collect(&mut self, k: u64) -> Result<ActuatorCommand, Self::Error> {
+        Ok(self.pending.take().unwrap_or(ActuatorCommand { k, ..Default::default() }))
+    }
+}
+
+/// The passive ring's "controller": always the zero command.
+pub fn passive() -> Computed<impl FnMut(&SensorFrame) -> ActuatorCommand> {
+    Computed::new(|frame: &SensorFrame| ActuatorCommand { k: frame.k, ..Default::default() })
+}
+
 /// Why a run stopped early.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 pub enum RunError<E: std::error::Error + 'static> {
     #[error(transparent)]
     Step(#[from] StepError),
+    #[error("controller: {0}")]
+    Controller(E),
     #[error("recording failed: {0}")]
-    Record(E),
+    Record(std::io::Error),
 }
 
-/// Runs `periods` controller periods. `controller` maps y_k to u_k (a passive ring: always the
-/// zero command); each sample goes to `record` as soon as it is complete.
-pub fn run_closed_loop<E: std::error::Error + 'static>(
+/// Runs `periods` controller periods; each sample goes to `record` as soon as it is complete.
+pub fn run_closed_loop<C: ControllerLink>(
     rig: &mut Rig,
     periods: u64,
-    controller: &mut dyn FnMut(&SensorFrame) -> ActuatorCommand,
-    mut record: impl FnMut(&Sample) -> Result<(), E>,
-) -> Result<(), RunError<E>> {
+    controller: &mut C,
+    mut record: impl FnMut(&Sample) -> std::io::Result<()>,
+) -> Result<(), RunError<C::Error>> {
     let dt_controller = rig.dt_controller();
     let mut previous = ActuatorCommand::default();
     for k in 0..periods {
         rig.apply(&previous);
         let frame = rig.sensor_frame(k);
+        controller.publish(&frame).map_err(RunError::Controller)?;
         let shaft_deflection = rig.largest_deflection();
         let coil_current = rig.coils.current;
         let period = rig.step_period()?;
-        let command = controller(&frame);
+        let command = controller.collect(k).map_err(RunError::Controller)?;
         previous = command;
         record(&Sample {
             frame,
@@ -68,10 +113,10 @@ pub fn run_closed_loop<E: std::error::Error + 'static>(
 }
 
 /// The passive experiment: the closed loop with no controller.
-pub fn run_passive<E: std::error::Error + 'static>(
+pub fn run_passive(
     rig: &mut Rig,
     periods: u64,
-    record: impl FnMut(&Sample) -> Result<(), E>,
-) -> Result<(), RunError<E>> {
-    run_closed_loop(rig, periods, &mut |frame| ActuatorCommand { k: frame.k, ..Default::default() }, record)
+    record: impl FnMut(&Sample) -> std::io::Result<()>,
+) -> Result<(), RunError<std::convert::Infallible>> {
+    run_closed_loop(rig, periods, &mut passive(), record)
 }

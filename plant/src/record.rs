@@ -1,0 +1,222 @@
+//! A run's files: `timeseries.csv` row by row, `sync.log` record by record, the resolved
+//! `scenario.toml` beside them, and `summary.json` at the end. Whatever stops the run, the files
+//! hold everything recorded until then.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+use std::time::Instant;
+
+use protocol::sync_log::{scenario_hash, LogHeader, LogRecord, LogWriter};
+use protocol::PROTOCOL_VERSION;
+use serde::Serialize;
+
+use crate::metrics::{compute, MetricWindows, RunMetrics};
+use crate::rig::Rig;
+use crate::run::Sample;
+use crate::scenario::{Mode, Scenario};
+
+/// Column header of `timeseries.csv`, units in the names. Row k: state at t_k, force over
+/// [t_k, t_k + ΔtC].
+/// The actuator columns are zero for a passive ring; `phase` is the controller's (0 inactive,
+/// 1 approach, 2 contact) and `command_*` is u_k, applied from t_{k+1}.
+pub const CSV_HEADER: &str =
+    "t_s,rotor_x_m,rotor_y_m,ring_x_m,ring_y_m,shaft_max_deflection_m,contact_force_n,stop_force_n,\
+encoder_angle_rad,coil_current_x_a,coil_current_y_a,command_x_a,command_y_a,phase,contact_iterations";
+
+/// Writes samples as CSV rows; floats in shortest round-trip form, so two identical runs give
+/// identical files.
+pub struct TimeseriesWriter {
+    out: BufWriter<File>,
+}
+
+impl TimeseriesWriter {
+    /// Creates the file and writes the header.
+    pub fn create(path: &Path) -> std::io::Result<Self> {
+        let mut out = BufWriter::new(File::create(path)?);
+        writeln!(out, "{CSV_HEADER}")?;
+        Ok(Self { out })
+    }
+
+    /// Appends one row.
+    pub fn write(&mut self, s: &Sample) -> std::io::Result<()> {
+        let f = &s.frame;
+        let c = &s.command;
+        writeln!(
+            self.out,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            f.t,
+            f.rotor_x,
+            f.rotor_y,
+            f.ring_x,
+            f.ring_y,
+            s.shaft_deflection,
+            s.contact_force,
+            s.stop_force,
+            f.encoder_angle,
+            s.coil_current[0],
+            s.coil_current[1],
+            c.current_x,
+            c.current_y,
+            c.phase,
+            s.contact_iterations
+        )
+    }
+
+    /// Flushes what was written.
+    pub fn finish(mut self) -> std::io::Result<()> {
+        self.out.flush()
+    }
+}
+
+/// Solver effort and speed of a run.
+#[derive(Debug, Clone, Serialize)]
+pub struct Performance {
+    /// Wall time of the loop [s].
+    pub wall_s: f64,
+    /// Simulated time reached [s].
+    pub simulated_s: f64,
+    /// simulated_s / wall_s.
+    pub real_time_factor: f64,
+    /// Plant steps taken.
+    pub plant_steps: u64,
+    /// Plant DOFs (reduced rotor and ring).
+    pub plant_dofs: usize,
+    /// FE DOFs of the rotor.
+    pub rotor_fe_dofs: usize,
+    /// Steps with an active law.
+    pub steps_with_contact: u64,
+    /// Most prox iterations in one step.
+    pub max_contact_iterations: usize,
+    /// Mean prox iterations per step with an active law.
+    pub mean_contact_iterations: f64,
+    /// Steps after which positions were projected.
+    pub projections: u64,
+}
+
+/// `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// Scenario name.
+    pub scenario: String,
+    /// The scenario file given.
+    pub scenario_file: String,
+    /// Passive or active.
+    pub mode: Mode,
+    /// Where the controller ran: "in-process" or "two-process".
+    pub transport: String,
+    /// "ok" or "failed".
+    pub status: &'static str,
+    /// Why the run failed.
+    pub error: Option<String>,
+    /// Unbalance onset [s].
+    pub t_on: f64,
+    /// End time [s].
+    pub t_end: f64,
+    /// ΔtS [s].
+    pub dt_plant: f64,
+    /// ΔtC [s].
+    pub dt_controller: f64,
+    /// Spin frequency at t_end [Hz].
+    pub spin_hz: f64,
+    /// The metrics of DESIGN.md §6.
+    #[serde(flatten)]
+    pub metrics: RunMetrics,
+    /// Speed and solver effort.
+    pub performance: Performance,
+}
+
+/// Writes the files of one run as it goes.
+pub struct Recorder {
+    csv: TimeseriesWriter,
+    log: LogWriter<BufWriter<File>>,
+    samples: Vec<Sample>,
+    started: Instant,
+}
+
+impl Recorder {
+    /// Creates `dir` and its files; `resolved` is the fully resolved scenario text, written to
+    /// `dir/scenario.toml` and hashed into the log's header.
+    pub fn create(dir: &Path, s: &Scenario, resolved: &str) -> std::io::Result<Self> {
+        std::fs::create_dir_all(dir)?;
+        std::fs::write(dir.join("scenario.toml"), resolved)?;
+        let header = LogHeader {
+            protocol_version: PROTOCOL_VERSION,
+            scenario_hash: scenario_hash(resolved),
+            dt_controller: s.timing.dt_controller,
+            steps_per_period: s.steps_per_period(),
+        };
+        Ok(Self {
+            csv: TimeseriesWriter::create(&dir.join("timeseries.csv"))?,
+            log: LogWriter::new(BufWriter::new(File::create(dir.join("sync.log"))?), &header)?,
+            samples: Vec::with_capacity(s.periods() as usize),
+            started: Instant::now(),
+        })
+    }
+
+    /// Records one period in both files.
+    pub fn record(&mut self, sample: &Sample) -> std::io::Result<()> {
+        self.samples.push(*sample);
+        self.log.append(&LogRecord { frame: sample.frame, command: sample.command })?;
+        self.csv.write(sample)
+    }
+
+    /// Flushes the files and writes `dir/summary.json`; `error` says why the run stopped early.
+    pub fn finish(
+        self,
+        dir: &Path,
+        s: &Scenario,
+        scenario_file: &Path,
+        transport: &str,
+        rig: &Rig,
+        error: Option<String>,
+    ) -> std::io::Result<Summary> {
+        let wall_s = self.started.elapsed().as_secs_f64();
+        self.csv.finish()?;
+        let stats = rig.integrator.statistics();
+        let simulated_s = self.samples.len() as f64 * s.timing.dt_controller;
+        let spin_hz = rig.integrator.spin().omega(s.timing.t_end) / std::f64::consts::TAU;
+        let windows = MetricWindows {
+            t_on: s.unbalance.t_on,
+            t_end: s.timing.t_end,
+            steady_window: s.metrics.steady_window,
+            contact_threshold: s.metrics.contact_threshold,
+            whirl_noise_floor: s.metrics.whirl_noise_floor,
+            spin_hz,
+        };
+        let summary = Summary {
+            scenario: s.name.clone(),
+            scenario_file: scenario_file.display().to_string(),
+            mode: s.mode,
+            transport: transport.into(),
+            status: if error.is_none() { "ok" } else { "failed" },
+            error,
+            t_on: s.unbalance.t_on,
+            t_end: s.timing.t_end,
+            dt_plant: s.timing.dt_plant,
+            dt_controller: s.timing.dt_controller,
+            spin_hz,
+            metrics: compute(&self.samples, &windows),
+            performance: Performance {
+                wall_s,
+                simulated_s,
+                real_time_factor: simulated_s / wall_s,
+                plant_steps: stats.steps,
+                plant_dofs: rig.integrator.q().len(),
+                rotor_fe_dofs: rig.rotor.dofs(),
+                steps_with_contact: stats.steps_with_laws,
+                max_contact_iterations: stats.max_iterations,
+                mean_contact_iterations: stats.iterations as f64 / stats.steps_with_laws.max(1) as f64,
+                projections: stats.projections,
+            },
+        };
+        write_json(&dir.join("summary.json"), &summary)?;
+        Ok(summary)
+    }
+}
+
+/// Writes pretty JSON.
+pub fn write_json(path: &Path, value: &impl Serialize) -> std::io::Result<()> {
+    let text = serde_json::to_string_pretty(value).map_err(std::io::Error::other)?;
+    std::fs::write(path, text + "\n")
+}
