@@ -190,11 +190,17 @@ fn the_active_scenario_checks_and_rejects_bad_controller_values() {
             assert!(stderr(&o).contains(n), "--set {set}: `{n}` missing from {}", stderr(&o));
         }
     }
-    // The two-process mode is not built yet: an active run says so instead of running.
-    let dir = temp_dir("active-mode");
-    let o = rubsim(&["run", ACTIVE, "--out", dir.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("--in-process"));
+    // Bad co-simulation options are input errors too.
+    let dir = temp_dir("active-options");
+    for extra in
+        [&["--wait", "sometimes"][..], &["--peer-timeout", "0"][..], &["--controller", "/nonexistent/controller"][..]]
+    {
+        let mut args = vec!["run", ACTIVE, "--out", dir.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let o = rubsim(&args);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(extra[0]), "{extra:?}: {}", stderr(&o));
+    }
 }
 
 #[test]

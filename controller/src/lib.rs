@@ -7,6 +7,7 @@ pub mod actuator_model;
 pub mod geometry;
 pub mod params;
 pub mod positioner;
+pub mod process;
 pub mod ring_loop;
 pub mod two_phase;
 

@@ -48,7 +48,8 @@ impl Phase {
 }
 
 /// Everything the controller needs besides its tuning.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ControllerConfig {
     /// Tuning.
     pub parameters: ControllerParameters,

@@ -3,6 +3,7 @@
 //! Exit codes: 0 success, 1 a run or I/O failed, 2 bad input (scenario, `--set`, arguments).
 
 mod compare;
+mod cosim;
 mod figures;
 mod modes;
 mod paper;
@@ -78,9 +79,19 @@ enum Command {
         /// Output directory (created if missing).
         #[arg(long)]
         out: PathBuf,
-        /// Run the controller library inside the plant's process (same A/B timing).
-        #[arg(long)]
+        /// Run the controller library inside the plant's process (same A/B timing) instead of
+        /// the two processes.
+        #[arg(long, conflicts_with = "controller")]
         in_process: bool,
+        /// Controller binary to run instead of rubsim-controller (README: the controller contract).
+        #[arg(long)]
+        controller: Option<PathBuf>,
+        /// How plant and controller wait for each other: spin, block or hybrid.
+        #[arg(long, default_value = "hybrid")]
+        wait: String,
+        /// Seconds without an answer after which a process counts as hung.
+        #[arg(long, default_value_t = 5.0)]
+        peer_timeout: f64,
     },
     /// The paper's experiment: the passive and the active run of the reference rig (the
     /// controller in this process), their comparison, and the figures, into DIR.
@@ -201,17 +212,28 @@ fn main() -> ExitCode {
 
 fn dispatch(command: Command) -> Result<(), Failure> {
     match command {
-        Command::Run { scenario, out, in_process } => {
+        Command::Run { scenario, out, in_process, controller: binary, wait, peer_timeout } => {
             let s = scenario.load()?;
             let controller = setup::controller_config(&s)?;
-            if controller.is_some() && !in_process {
-                return Err(Failure::Input(
-                    "an active run needs a controller process, and the two-process co-simulation is not built yet: \
-                     run with --in-process"
-                        .into(),
-                ));
+            wait.parse::<protocol::ipc::WaitMode>().map_err(|e| Failure::Input(format!("--wait {e}")))?;
+            if !(peer_timeout.is_finite() && peer_timeout > 0.0) {
+                return Err(Failure::Input(format!(
+                    "--peer-timeout = {peer_timeout}: must be a finite number of seconds > 0"
+                )));
             }
-            let metrics = run::run(&s, controller, &scenario.scenario, &out)?;
+            if let Some(b) = &binary {
+                if !b.is_file() {
+                    return Err(Failure::Input(format!("--controller {}: no such file", b.display())));
+                }
+            }
+            let metrics = match controller {
+                // A passive ring has no controller: the plant runs alone.
+                Some(config) if !in_process => {
+                    let options = cosim::CosimOptions { controller: binary, wait, peer_timeout };
+                    cosim::run_two_process(&s, config, &scenario.scenario, &out, &options)?
+                }
+                controller => run::run(&s, controller, &scenario.scenario, &out)?,
+            };
             run::report(&s, &metrics, &out);
         }
         Command::Paper { pair, out } => {

@@ -2,7 +2,7 @@
 
 use num_complex::Complex;
 use rustfft::FftPlanner;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::run::Sample;
 
@@ -24,7 +24,7 @@ pub struct MetricWindows {
 }
 
 /// Contact-force metrics.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ContactMetrics {
     /// Peak F_k over [t_on, t_end] [N].
     pub peak_force_n: f64,
@@ -41,7 +41,7 @@ pub struct ContactMetrics {
 }
 
 /// Deflection metrics.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DeflectionMetrics {
     /// Peak of the largest shaft deflection over the window [m].
     pub shaft_peak_m: f64,
@@ -54,7 +54,7 @@ pub struct DeflectionMetrics {
 }
 
 /// Whirl of the rotor centre at the aux disc over the steady part.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct WhirlMetrics {
     /// "forward", "backward" or "none".
     pub direction: String,
@@ -67,7 +67,7 @@ pub struct WhirlMetrics {
 }
 
 /// The ring and its controller (zero for a passive ring).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RingMetrics {
     /// First period the controller was active [s] (null if never).
     pub activated_s: Option<f64>,
@@ -82,7 +82,7 @@ pub struct RingMetrics {
 }
 
 /// All metrics of a run.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunMetrics {
     /// Contact forces.
     pub contact: ContactMetrics,

@@ -5,8 +5,12 @@
 //! the auxiliary bearing and the shaft encoder. All fields SI; the layout is `#[repr(C)]` so a
 //! controller in another language can read it.
 
+#[cfg(feature = "ipc")]
+pub mod ipc;
 pub mod sync_log;
 
+#[cfg(feature = "ipc")]
+use iceoryx2::prelude::ZeroCopySend;
 use serde::{Deserialize, Serialize};
 
 /// Version of the messages and the sync-log format; a peer or a log of another version is
@@ -15,6 +19,7 @@ pub const PROTOCOL_VERSION: u32 = 1;
 
 /// What the rig's sensors read at t_k.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("RubsimSensorFrame"))]
 #[repr(C)]
 pub struct SensorFrame {
     /// Controller period index k.
@@ -43,6 +48,7 @@ impl SensorFrame {
 /// What the controller commands for period k: the two actuator control currents, applied by the
 /// plant from t_{k+1} and held over one period (DESIGN.md §5).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("RubsimActuatorCommand"))]
 #[repr(C)]
 pub struct ActuatorCommand {
     /// The period index k of the sensor frame this answers.

@@ -1,0 +1,92 @@
+//! What a controller process is given: the parameter file the orchestrator writes, and its
+//! command line (the contract for any controller binary, README "Writing a controller").
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use serde::{Deserialize, Serialize};
+
+use protocol::ipc::{serve, Hello, Timeouts};
+use protocol::{ActuatorCommand, SensorFrame};
+
+use crate::two_phase::ControllerConfig;
+
+/// The parameter file `--params FILE` (TOML).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerFile {
+    /// Periods to answer, k = 0..periods.
+    pub periods: u64,
+    /// The controller's configuration (ΔtC, δ0, tuning, actuator model).
+    pub config: ControllerConfig,
+}
+
+impl ControllerFile {
+    /// Reads and checks a parameter file.
+    pub fn read(path: &std::path::Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let file: Self = toml::from_str(&text).map_err(|e| format!("{}: {}", path.display(), e.message()))?;
+        file.config.parameters.validate().map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(file)
+    }
+
+    /// The file's text.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a controller file always serialises")
+    }
+}
+
+/// The command line every controller binary takes.
+#[derive(Debug, Clone, clap::Parser)]
+pub struct ControllerArgs {
+    /// Service prefix of the run (all services are PREFIX/...).
+    #[arg(long)]
+    pub service: String,
+    /// Parameter file written by the orchestrator.
+    #[arg(long)]
+    pub params: PathBuf,
+    /// How to wait for the next sensor frame: spin, block or hybrid.
+    #[arg(long, default_value = "spin")]
+    pub wait: String,
+    /// Seconds without a frame after which the plant counts as hung.
+    #[arg(long, default_value_t = 5.0)]
+    pub peer_timeout: f64,
+    /// Pin this process to a CPU core.
+    #[arg(long)]
+    pub cpu: Option<usize>,
+    /// Greet the plant with this protocol version instead of ours (to test the handshake).
+    #[arg(long, hide = true)]
+    pub protocol_version: Option<u64>,
+}
+
+/// The common life of a controller process: parse the wait mode, pin, connect and greet, answer
+/// every period with `law`, report. Exit codes: 0 done, 1 the transport failed, 2 bad arguments.
+pub fn run(
+    name: &str,
+    args: &ControllerArgs,
+    file: &ControllerFile,
+    law: impl FnMut(&SensorFrame) -> ActuatorCommand,
+) -> ExitCode {
+    let mode = match args.wait.parse() {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("{name}: --wait {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if let Some(cpu) = args.cpu {
+        protocol::ipc::pin_to_cpu(cpu);
+    }
+    let mut hello = Hello::new(file.config.dt, file.periods);
+    if let Some(v) = args.protocol_version {
+        hello.protocol_version = v;
+    }
+    let timeouts = Timeouts { peer: std::time::Duration::from_secs_f64(args.peer_timeout), ..Timeouts::default() };
+    match serve(&args.service, mode, timeouts, &hello, law) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{name}: {e}");
+            ExitCode::from(1)
+        }
+    }
+}

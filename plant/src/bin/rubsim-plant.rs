@@ -1,0 +1,138 @@
+//! `rubsim-plant`: the plant as a process. Publishes y_k over iceoryx2, integrates the period
+//! while the controller process computes u_k, checks each u_k, and records the run exactly as
+//! the in-process mode does.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use clap::Parser;
+use protocol::ipc::{Hello, IpcError, PlantEndpoint, Timeouts, WaitMode};
+use protocol::{ActuatorCommand, SensorFrame};
+use rubsim_plant::record::Recorder;
+use rubsim_plant::rig::Rig;
+use rubsim_plant::run::{run_closed_loop, ControllerLink};
+use rubsim_plant::scenario::{Mode, Scenario};
+
+/// The plant process of a two-process co-simulation.
+#[derive(Debug, Parser)]
+struct Args {
+    /// The resolved scenario (written by the orchestrator).
+    #[arg(long)]
+    scenario: PathBuf,
+    /// Output directory.
+    #[arg(long)]
+    out: PathBuf,
+    /// Service prefix of the run.
+    #[arg(long)]
+    service: String,
+    /// How to wait for the controller: spin, block or hybrid.
+    #[arg(long, default_value = "spin")]
+    wait: String,
+    /// Seconds without an answer after which the controller counts as hung.
+    #[arg(long, default_value_t = 5.0)]
+    peer_timeout: f64,
+    /// Pin this process to a CPU core.
+    #[arg(long)]
+    cpu: Option<usize>,
+    /// The scenario file the user gave, for the summary.
+    #[arg(long)]
+    label: Option<PathBuf>,
+}
+
+/// A command the plant refuses.
+#[derive(Debug, thiserror::Error)]
+enum LinkError {
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    #[error("the controller process sent a bad command at k = {k}: {field} = {value} ({rule})")]
+    BadCommand { k: u64, field: &'static str, value: f64, rule: String },
+}
+
+/// The controller process behind the transport.
+struct Remote {
+    endpoint: PlantEndpoint,
+    /// |i| ≤ this for an active ring [A].
+    current_limit: f64,
+}
+
+impl ControllerLink for Remote {
+    type Error = LinkError;
+
+    fn publish(&mut self, frame: &SensorFrame) -> Result<(), LinkError> {
+        Ok(self.endpoint.send(*frame)?)
+    }
+
+    fn collect(&mut self, k: u64) -> Result<ActuatorCommand, LinkError> {
+        let c = self.endpoint.receive(k, |c| c.k)?;
+        for (field, value) in [("current_x", c.current_x), ("current_y", c.current_y)] {
+            if !value.is_finite() || value.abs() > self.current_limit {
+                let rule = format!("must be finite with |i| ≤ {} A", self.current_limit);
+                return Err(LinkError::BadCommand { k, field, value, rule });
+            }
+        }
+        if c.phase > 2 {
+            return Err(LinkError::BadCommand {
+                k,
+                field: "phase",
+                value: c.phase as f64,
+                rule: "must be 0, 1 or 2".into(),
+            });
+        }
+        Ok(c)
+    }
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    let fail = |code: u8, message: String| {
+        eprintln!("rubsim-plant: {message}");
+        ExitCode::from(code)
+    };
+    let mode: WaitMode = match args.wait.parse() {
+        Ok(m) => m,
+        Err(e) => return fail(2, format!("--wait {e}")),
+    };
+    let s = match Scenario::load(&args.scenario, &[]) {
+        Ok(s) => s,
+        Err(e) => return fail(2, e.to_string()),
+    };
+    let resolved = match std::fs::read_to_string(&args.scenario) {
+        Ok(t) => t,
+        Err(e) => return fail(2, format!("{}: {e}", args.scenario.display())),
+    };
+    if let Some(cpu) = args.cpu {
+        protocol::ipc::pin_to_cpu(cpu);
+    }
+    let mut rig = match Rig::new(&s) {
+        Ok(r) => r,
+        Err(e) => return fail(1, format!("cannot build the rig: {e}")),
+    };
+    let mut recorder = match Recorder::create(&args.out, &s, &resolved) {
+        Ok(r) => r,
+        Err(e) => return fail(1, format!("cannot create the run's files in {}: {e}", args.out.display())),
+    };
+    let timeouts = Timeouts { peer: Duration::from_secs_f64(args.peer_timeout), ..Timeouts::default() };
+    let expected = Hello::new(s.timing.dt_controller, s.periods());
+    let error = match PlantEndpoint::connect(&args.service, mode, timeouts, &expected) {
+        Err(e) => Some(e.to_string()),
+        Ok(endpoint) => {
+            let current_limit = match s.mode {
+                Mode::Active => s.actuator.bias_current,
+                Mode::Passive => 0.0,
+            };
+            let mut remote = Remote { endpoint, current_limit };
+            run_closed_loop(&mut rig, s.periods(), &mut remote, |sample| recorder.record(sample))
+                .err()
+                .map(|e| e.to_string())
+        }
+    };
+    let label = args.label.clone().unwrap_or_else(|| args.scenario.clone());
+    if let Err(e) = recorder.finish(&args.out, &s, &label, "two-process", &rig, error.clone()) {
+        return fail(1, format!("cannot write the run's files: {e}"));
+    }
+    match error {
+        None => ExitCode::SUCCESS,
+        Some(e) => fail(1, format!("{e}; records kept in {}", args.out.display())),
+    }
+}

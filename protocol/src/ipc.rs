@@ -1,0 +1,436 @@
+//! The iceoryx2 transport between the plant and a controller process (DESIGN.md §5, feature
+//! `ipc`). Per run, under a unique prefix: `PREFIX/sensor` (SensorFrame, plant → controller),
+//! `PREFIX/command` (ActuatorCommand, controller → plant), `PREFIX/hello` (Hello, controller →
+//! plant, once), and the events `PREFIX/sensor-event`, `PREFIX/command-event` that wake a blocked
+//! peer.
+//!
+//! Waits come in bounded slices (100 ms). After each empty slice the waiter checks for SIGINT or
+//! SIGTERM, asks iceoryx2 whether the peer's node is still alive (iceoryx2 does not tell a
+//! blocked waiter that its peer died) and cleans a dead peer's resources, and gives up after the
+//! peer timeout.
+
+use std::time::{Duration, Instant};
+
+use iceoryx2::identifiers::UniqueNodeId;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+
+use crate::{ActuatorCommand, SensorFrame, PROTOCOL_VERSION};
+
+/// The controller's greeting: what it speaks and what it was configured for.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("RubsimHello")]
+#[repr(C)]
+pub struct Hello {
+    /// The controller's [`PROTOCOL_VERSION`].
+    pub protocol_version: u64,
+    /// Its size of [`SensorFrame`] [bytes].
+    pub sensor_frame_size: u64,
+    /// Its size of [`ActuatorCommand`] [bytes].
+    pub command_size: u64,
+    /// Its controller period ΔtC [s].
+    pub dt_controller: f64,
+    /// The periods it will answer.
+    pub periods: u64,
+}
+
+impl Hello {
+    /// The greeting of a controller of this build for a run of `periods` periods of `dt`.
+    pub fn new(dt_controller: f64, periods: u64) -> Self {
+        Self {
+            protocol_version: PROTOCOL_VERSION as u64,
+            sensor_frame_size: std::mem::size_of::<SensorFrame>() as u64,
+            command_size: std::mem::size_of::<ActuatorCommand>() as u64,
+            dt_controller,
+            periods,
+        }
+    }
+
+    /// Checks a controller's greeting against what the plant expects.
+    pub fn check(&self, expected: &Hello) -> Result<(), IpcError> {
+        let bad = |what: &str, got: String, want: String| {
+            Err(IpcError::Handshake(format!("the controller has {what} {got}, the plant {want}")))
+        };
+        if self.protocol_version != expected.protocol_version {
+            return bad("protocol version", self.protocol_version.to_string(), expected.protocol_version.to_string());
+        }
+        if (self.sensor_frame_size, self.command_size) != (expected.sensor_frame_size, expected.command_size) {
+            return bad(
+                "message sizes",
+                format!("{}/{}", self.sensor_frame_size, self.command_size),
+                format!("{}/{}", expected.sensor_frame_size, expected.command_size),
+            );
+        }
+        if self.dt_controller.to_bits() != expected.dt_controller.to_bits() || self.periods != expected.periods {
+            return bad(
+                "ΔtC/periods",
+                format!("{}/{}", self.dt_controller, self.periods),
+                format!("{}/{}", expected.dt_controller, expected.periods),
+            );
+        }
+        Ok(())
+    }
+}
+
+/// How a process waits for its peer's next message.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WaitMode {
+    /// Busy-poll: lowest latency, a core each.
+    Spin,
+    /// Block on the event: frees the core, ~20 µs per wake-up.
+    Block,
+    /// Spin up to 50 µs, then block.
+    Hybrid,
+}
+
+impl std::str::FromStr for WaitMode {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "spin" => Ok(Self::Spin),
+            "block" => Ok(Self::Block),
+            "hybrid" => Ok(Self::Hybrid),
+            other => Err(format!("`{other}`: the wait mode is spin, block or hybrid")),
+        }
+    }
+}
+
+/// Bounds on waiting.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Timeouts {
+    /// A peer that sends nothing for this long has hung (default 5 s).
+    pub peer: Duration,
+    /// The peer must connect within this (default 30 s).
+    pub connect: Duration,
+}
+
+impl Default for Timeouts {
+    fn default() -> Self {
+        Self { peer: Duration::from_secs(5), connect: Duration::from_secs(30) }
+    }
+}
+
+/// Why the transport stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum IpcError {
+    #[error("the {peer} process died (while waiting for period k = {k})")]
+    PeerDied { peer: &'static str, k: u64 },
+    #[error("the {peer} process sent nothing for {waited_s:.1} s (while waiting for period k = {k}): it hangs")]
+    PeerHung { peer: &'static str, k: u64, waited_s: f64 },
+    #[error("no {peer} process connected within {waited_s:.1} s")]
+    NoPeer { peer: &'static str, waited_s: f64 },
+    #[error("stopped by a signal")]
+    Terminated,
+    #[error("got period k = {got} while waiting for k = {expected}")]
+    OutOfOrder { got: u64, expected: u64 },
+    #[error("handshake: {0}")]
+    Handshake(String),
+    #[error("iceoryx2: {0}")]
+    Transport(String),
+}
+
+fn transport(e: impl std::fmt::Debug) -> IpcError {
+    IpcError::Transport(format!("{e:?}"))
+}
+
+const SLICE: Duration = Duration::from_millis(100);
+const SPIN_BUDGET: Duration = Duration::from_micros(50);
+
+/// The service names of one run.
+pub fn service_name(prefix: &str, what: &str) -> Result<ServiceName, IpcError> {
+    ServiceName::new(&format!("{prefix}/{what}")).map_err(transport)
+}
+
+/// One side of the loop: sends `Tx`, receives `Rx`.
+pub struct Endpoint<
+    Tx: std::fmt::Debug + ZeroCopySend + Copy + 'static,
+    Rx: std::fmt::Debug + ZeroCopySend + Copy + 'static,
+> {
+    node: Node<ipc::Service>,
+    publisher: Publisher<ipc::Service, Tx, ()>,
+    notifier: Notifier<ipc::Service>,
+    subscriber: Subscriber<ipc::Service, Rx, ()>,
+    listener: Listener<ipc::Service>,
+    /// The controller's greeting port (publisher on the controller, subscriber on the plant),
+    /// kept alive so the greeting stays deliverable.
+    hello: HelloPort,
+    peer: UniqueNodeId,
+    peer_name: &'static str,
+    mode: WaitMode,
+    timeouts: Timeouts,
+    /// When SIGINT/SIGTERM were last polled: a busy lock-step never has an empty slice.
+    last_signal_poll: std::cell::Cell<Instant>,
+}
+
+enum HelloPort {
+    Send(Publisher<ipc::Service, Hello, ()>),
+    Receive(Subscriber<ipc::Service, Hello, ()>),
+}
+
+/// The plant's side.
+pub type PlantEndpoint = Endpoint<SensorFrame, ActuatorCommand>;
+/// A controller's side.
+pub type ControllerEndpoint = Endpoint<ActuatorCommand, SensorFrame>;
+
+fn pubsub<T: std::fmt::Debug + ZeroCopySend + Copy + 'static>(
+    node: &Node<ipc::Service>,
+    name: &ServiceName,
+) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>, IpcError> {
+    // Lock-step: no history, a small buffer, one publisher and one subscriber (plus a replay).
+    node.service_builder(name)
+        .publish_subscribe::<T>()
+        .history_size(0)
+        .subscriber_max_buffer_size(2)
+        .max_publishers(1)
+        .max_subscribers(2)
+        .open_or_create()
+        .map_err(transport)
+}
+
+impl<Tx: std::fmt::Debug + ZeroCopySend + Copy + 'static, Rx: std::fmt::Debug + ZeroCopySend + Copy + 'static>
+    Endpoint<Tx, Rx>
+{
+    fn open(prefix: &str, is_plant: bool, mode: WaitMode, timeouts: Timeouts) -> Result<Self, IpcError> {
+        set_log_level_from_env_or(LogLevel::Error);
+        let (own, peer_name) = if is_plant { ("plant", "controller") } else { ("controller", "plant") };
+        let node = NodeBuilder::new()
+            .name(&NodeName::new(own).map_err(transport)?)
+            .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
+            .create::<ipc::Service>()
+            .map_err(transport)?;
+        // iceoryx2 installs its SIGINT/SIGTERM handler on first use: install it now, or a signal
+        // before the first wait would kill the process without releasing its ports.
+        node.wait(Duration::ZERO).map_err(|_| IpcError::Terminated)?;
+        // Residue of earlier runs that crashed.
+        node.try_cleanup_dead_nodes();
+        // The greeting port first: it exists before the peer can see us connected.
+        let hello_service = node
+            .service_builder(&service_name(prefix, "hello")?)
+            .publish_subscribe::<Hello>()
+            .history_size(1)
+            .subscriber_max_buffer_size(1)
+            .max_publishers(1)
+            .max_subscribers(2)
+            .open_or_create()
+            .map_err(transport)?;
+        let hello = if is_plant {
+            HelloPort::Receive(hello_service.subscriber_builder().create().map_err(transport)?)
+        } else {
+            HelloPort::Send(hello_service.publisher_builder().create().map_err(transport)?)
+        };
+        let (tx_name, rx_name) = if is_plant { ("sensor", "command") } else { ("command", "sensor") };
+        let tx = pubsub::<Tx>(&node, &service_name(prefix, tx_name)?)?;
+        let rx = pubsub::<Rx>(&node, &service_name(prefix, rx_name)?)?;
+        let tx_event = node
+            .service_builder(&service_name(prefix, &format!("{tx_name}-event"))?)
+            .event()
+            .open_or_create()
+            .map_err(transport)?;
+        let rx_event = node
+            .service_builder(&service_name(prefix, &format!("{rx_name}-event"))?)
+            .event()
+            .open_or_create()
+            .map_err(transport)?;
+        let publisher = tx.publisher_builder().create().map_err(transport)?;
+        let subscriber = rx.subscriber_builder().create().map_err(transport)?;
+        let notifier = tx_event.notifier_builder().create().map_err(transport)?;
+        let listener = rx_event.listener_builder().create().map_err(transport)?;
+        // Connected once the peer has a subscriber on what we send and a publisher on what we
+        // receive: history is 0, so nothing may be sent before.
+        let me = *node.id();
+        let started = Instant::now();
+        let peer = loop {
+            let mut peer = None;
+            let mut peer_sends = false;
+            tx.dynamic_config().list_subscribers(|d| {
+                if d.node_id != me {
+                    peer = Some(d.node_id);
+                }
+                CallbackProgression::Continue
+            });
+            rx.dynamic_config().list_publishers(|d| {
+                if Some(d.node_id) == peer {
+                    peer_sends = true;
+                }
+                CallbackProgression::Continue
+            });
+            if let (Some(p), true) = (peer, peer_sends) {
+                break p;
+            }
+            if started.elapsed() > timeouts.connect {
+                return Err(IpcError::NoPeer { peer: peer_name, waited_s: started.elapsed().as_secs_f64() });
+            }
+            node.wait(Duration::from_millis(1)).map_err(|_| IpcError::Terminated)?;
+        };
+        let last_signal_poll = std::cell::Cell::new(Instant::now());
+        Ok(Self {
+            node,
+            publisher,
+            notifier,
+            subscriber,
+            listener,
+            hello,
+            peer,
+            peer_name,
+            mode,
+            timeouts,
+            last_signal_poll,
+        })
+    }
+
+    /// Publishes `value` and wakes the peer.
+    pub fn send(&self, value: Tx) -> Result<(), IpcError> {
+        self.publisher.send_copy(value).map_err(transport)?;
+        if self.mode != WaitMode::Spin {
+            self.notifier.notify().map_err(transport)?;
+        }
+        Ok(())
+    }
+
+    /// After an empty slice: a signal, a dead peer (whose resources are then removed), or none.
+    fn check_peer(&self, k: u64) -> Result<(), IpcError> {
+        self.node.wait(Duration::ZERO).map_err(|_| IpcError::Terminated)?;
+        match Node::<ipc::Service>::state_of(self.node.config(), self.peer).map_err(transport)? {
+            Some(NodeState::Alive(_)) => Ok(()),
+            Some(NodeState::Dead(view)) => {
+                let _ = view.try_remove_stale_resources();
+                self.node.try_cleanup_dead_nodes();
+                Err(IpcError::PeerDied { peer: self.peer_name, k })
+            }
+            _ => Err(IpcError::PeerDied { peer: self.peer_name, k }),
+        }
+    }
+
+    /// Waits for the peer's message of period `k` (`key` reads its k). Every 100 ms of wall
+    /// time, busy or not, it also polls for SIGINT/SIGTERM.
+    pub fn receive(&self, k: u64, key: impl Fn(&Rx) -> u64) -> Result<Rx, IpcError> {
+        if self.last_signal_poll.get().elapsed() > SLICE {
+            self.last_signal_poll.set(Instant::now());
+            self.node.wait(Duration::ZERO).map_err(|_| IpcError::Terminated)?;
+        }
+        let poll = || -> Result<Option<Rx>, IpcError> {
+            while let Some(sample) = self.subscriber.receive().map_err(transport)? {
+                let value = *sample;
+                match key(&value) {
+                    got if got == k => return Ok(Some(value)),
+                    got if got > k => return Err(IpcError::OutOfOrder { got, expected: k }),
+                    _ => {}
+                }
+            }
+            Ok(None)
+        };
+        let started = Instant::now();
+        let mut last_check = started;
+        if self.mode != WaitMode::Block {
+            loop {
+                if let Some(v) = poll()? {
+                    return Ok(v);
+                }
+                std::hint::spin_loop();
+                if self.mode == WaitMode::Hybrid && started.elapsed() > SPIN_BUDGET {
+                    break;
+                }
+                if last_check.elapsed() > SLICE {
+                    self.check_peer(k)?;
+                    self.check_hang(k, started)?;
+                    last_check = Instant::now();
+                }
+            }
+        }
+        loop {
+            if let Some(v) = poll()? {
+                return Ok(v);
+            }
+            let woken = self.listener.timed_wait(|_| {}, SLICE);
+            if let Some(v) = poll()? {
+                return Ok(v);
+            }
+            if last_check.elapsed() >= SLICE || woken.is_err() {
+                self.check_peer(k)?;
+                self.check_hang(k, started)?;
+                last_check = Instant::now();
+            }
+        }
+    }
+
+    fn check_hang(&self, k: u64, started: Instant) -> Result<(), IpcError> {
+        let waited = started.elapsed();
+        if waited > self.timeouts.peer {
+            Err(IpcError::PeerHung { peer: self.peer_name, k, waited_s: waited.as_secs_f64() })
+        } else {
+            Ok(())
+        }
+    }
+}
+
+impl PlantEndpoint {
+    /// Connects as the plant and checks the controller's [`Hello`] against `expected`.
+    pub fn connect(prefix: &str, mode: WaitMode, timeouts: Timeouts, expected: &Hello) -> Result<Self, IpcError> {
+        let endpoint = Self::open(prefix, true, mode, timeouts)?;
+        let HelloPort::Receive(subscriber) = &endpoint.hello else { unreachable!("the plant receives the greeting") };
+        let started = Instant::now();
+        loop {
+            if let Some(sample) = subscriber.receive().map_err(transport)? {
+                sample.check(expected)?;
+                return Ok(endpoint);
+            }
+            if started.elapsed() > timeouts.peer {
+                let waited = timeouts.peer.as_secs_f64();
+                return Err(IpcError::Handshake(format!("no greeting from the controller within {waited:.1} s")));
+            }
+            endpoint.check_peer(0)?;
+            endpoint.node.wait(Duration::from_millis(1)).map_err(|_| IpcError::Terminated)?;
+        }
+    }
+}
+
+impl ControllerEndpoint {
+    /// Connects as a controller and greets the plant.
+    pub fn connect(prefix: &str, mode: WaitMode, timeouts: Timeouts, hello: &Hello) -> Result<Self, IpcError> {
+        let endpoint = Self::open(prefix, false, mode, timeouts)?;
+        let HelloPort::Send(publisher) = &endpoint.hello else { unreachable!("a controller sends the greeting") };
+        publisher.send_copy(*hello).map_err(transport)?;
+        Ok(endpoint)
+    }
+}
+
+/// A controller process's whole life: connect, greet, answer every period with `law`, return.
+pub fn serve(
+    prefix: &str,
+    mode: WaitMode,
+    timeouts: Timeouts,
+    hello: &Hello,
+    mut law: impl FnMut(&SensorFrame) -> ActuatorCommand,
+) -> Result<(), IpcError> {
+    let endpoint = ControllerEndpoint::connect(prefix, mode, timeouts, hello)?;
+    for k in 0..hello.periods {
+        let frame = endpoint.receive(k, |f| f.k)?;
+        endpoint.send(law(&frame))?;
+    }
+    Ok(())
+}
+
+/// Removes what dead nodes left in shared memory; returns how many were cleaned.
+pub fn cleanup_dead_nodes() -> Result<u64, IpcError> {
+    set_log_level_from_env_or(LogLevel::Error);
+    let node = NodeBuilder::new().create::<ipc::Service>().map_err(transport)?;
+    Ok(node.try_cleanup_dead_nodes().cleanups)
+}
+
+/// Pins the calling process to one CPU core (DESIGN.md §5: plant and controller on different
+/// cores when there are two). Best effort: a core that does not exist is ignored.
+pub fn pin_to_cpu(cpu: usize) {
+    // SAFETY: a zeroed cpu_set_t is a valid empty set; CPU_SET writes inside it for cpu < 1024,
+    // and sched_setaffinity only reads it.
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        if cpu < 8 * std::mem::size_of::<libc::cpu_set_t>() {
+            libc::CPU_SET(cpu, &mut set);
+            libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set);
+        }
+    }
+}

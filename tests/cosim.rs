@@ -1,0 +1,212 @@
+//! End-to-end tests of the two-process co-simulation: the real `rubsim`, `rubsim-plant` and
+//! controller binaries over iceoryx2. Every run has a watchdog and its own service prefix (the
+//! orchestrator makes one per run), so these tests run in parallel.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+const ACTIVE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/active-500rpm.toml");
+const SHORT: [&str; 6] =
+    ["--set", "unbalance.t_on=0.05", "--set", "timing.t_end=0.6", "--set", "metrics.steady_window=0.2"];
+const LONG: [&str; 2] = ["--set", "timing.t_end=60.0"];
+
+fn bin(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_BIN_EXE_rubsim")).with_file_name(name)
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("rubsim-cosim-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn spawn(args: &[&str]) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_rubsim")).args(args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap()
+}
+
+/// Waits for `child` at most `limit`; a hang kills it and fails the test. Its pipes are drained
+/// on threads meanwhile, so a child with a lot to say cannot block on a full pipe.
+fn watchdog(mut child: Child, limit: Duration) -> Output {
+    let drain = |pipe: Option<Box<dyn std::io::Read + Send>>| {
+        std::thread::spawn(move || {
+            let mut bytes = Vec::new();
+            if let Some(mut p) = pipe {
+                let _ = p.read_to_end(&mut bytes);
+            }
+            bytes
+        })
+    };
+    let stdout = drain(child.stdout.take().map(|p| Box::new(p) as Box<dyn std::io::Read + Send>));
+    let stderr = drain(child.stderr.take().map(|p| Box::new(p) as Box<dyn std::io::Read + Send>));
+    let start = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            let e = stderr.join().unwrap();
+            panic!("watchdog: no exit within {limit:?}; stderr: {}", String::from_utf8_lossy(&e));
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    Output { status, stdout: stdout.join().unwrap(), stderr: stderr.join().unwrap() }
+}
+
+fn run(args: &[&str]) -> Output {
+    watchdog(spawn(args), Duration::from_secs(60))
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn active(out: &Path, extra: &[&str]) -> Vec<String> {
+    let mut a: Vec<String> = ["run", ACTIVE, "--out", out.to_str().unwrap()].iter().map(|s| s.to_string()).collect();
+    a.extend(extra.iter().map(|s| s.to_string()));
+    a
+}
+
+fn strs(v: &[String]) -> Vec<&str> {
+    v.iter().map(String::as_str).collect()
+}
+
+/// Waits until the run's log holds at least `bytes`, so a fault hits it mid-run.
+fn wait_for_log(dir: &Path, bytes: u64) {
+    let start = Instant::now();
+    while std::fs::metadata(dir.join("sync.log")).map_or(0, |m| m.len()) < bytes {
+        assert!(start.elapsed() < Duration::from_secs(30), "the run did not start");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Sends `signal` to the processes whose command line contains `pattern`.
+fn signal(pattern: &str, signal: &str) {
+    let status = Command::new("pkill").args([signal, "-f", pattern]).status().unwrap();
+    assert!(status.success(), "no process matched {pattern}");
+}
+
+/// Every record of the log verifies; returns their number.
+fn verified_records(dir: &Path) -> usize {
+    let o = run(&["log", dir.join("sync.log").to_str().unwrap(), "--csv"]);
+    assert!(o.status.success(), "the log does not verify: {}", stderr(&o));
+    String::from_utf8_lossy(&o.stdout).lines().count() - 1
+}
+
+#[test]
+fn two_processes_give_bit_identical_files_to_one_process_in_every_wait_mode() {
+    let dir = temp_dir("identical");
+    let reference = dir.join("in-process");
+    let mut args = active(&reference, &SHORT);
+    args.push("--in-process".into());
+    assert!(run(&strs(&args)).status.success());
+    for wait in ["spin", "block", "hybrid"] {
+        let out = dir.join(wait);
+        let o = run(&strs(&active(&out, &[&SHORT[..], &["--wait", wait]].concat())));
+        assert!(o.status.success(), "{wait}: {}", stderr(&o));
+        for file in ["sync.log", "timeseries.csv"] {
+            assert_eq!(
+                std::fs::read(out.join(file)).unwrap(),
+                std::fs::read(reference.join(file)).unwrap(),
+                "{wait}: {file} differs"
+            );
+        }
+        let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+        assert!(summary.contains("\"transport\": \"two-process\""));
+    }
+}
+
+#[test]
+fn two_runs_at_once_do_not_see_each_other() {
+    let dir = temp_dir("parallel");
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    let first = spawn(&strs(&active(&a, &SHORT)));
+    let second = spawn(&strs(&active(&b, &SHORT)));
+    let (first, second) = (watchdog(first, Duration::from_secs(60)), watchdog(second, Duration::from_secs(60)));
+    assert!(first.status.success(), "{}", stderr(&first));
+    assert!(second.status.success(), "{}", stderr(&second));
+    assert_eq!(std::fs::read(a.join("sync.log")).unwrap(), std::fs::read(b.join("sync.log")).unwrap());
+}
+
+#[test]
+fn a_killed_controller_is_named_with_its_period_and_the_log_verifies() {
+    let dir = temp_dir("kill");
+    let child = spawn(&strs(&active(&dir, &LONG)));
+    wait_for_log(&dir, 200_000);
+    signal(&format!("rubsim-controller.*{}", dir.display()), "-KILL");
+    let killed = Instant::now();
+    let o = watchdog(child, Duration::from_secs(20));
+    let detected = killed.elapsed();
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(e.contains("the controller process died (while waiting for period k = "), "{e}");
+    assert!(detected < Duration::from_secs(5), "detected after {detected:?}");
+    let records = verified_records(&dir);
+    assert!(records > 1000, "{records} records");
+    let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    assert!(summary.contains("\"status\": \"failed\""));
+}
+
+#[test]
+fn a_hung_controller_is_detected_within_the_peer_timeout() {
+    let dir = temp_dir("stop");
+    let child = spawn(&strs(&active(&dir, &[&LONG[..], &["--peer-timeout", "1"]].concat())));
+    wait_for_log(&dir, 200_000);
+    signal(&format!("rubsim-controller.*{}", dir.display()), "-STOP");
+    let stopped = Instant::now();
+    let o = watchdog(child, Duration::from_secs(20));
+    // Detected after the 1 s timeout; the stopped controller is then killed within 2 s more.
+    assert!(stopped.elapsed() < Duration::from_secs(8), "took {:?}", stopped.elapsed());
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("it hangs"), "{}", stderr(&o));
+    verified_records(&dir);
+}
+
+#[test]
+fn ctrl_c_stops_both_processes_and_keeps_the_log() {
+    let dir = temp_dir("sigint");
+    let child = spawn(&strs(&active(&dir, &LONG)));
+    wait_for_log(&dir, 200_000);
+    let pid = child.id().to_string();
+    assert!(Command::new("kill").args(["-INT", &pid]).status().unwrap().success());
+    let o = watchdog(child, Duration::from_secs(20));
+    assert_ne!(o.status.code(), Some(0));
+    assert!(stderr(&o).contains("interrupted"), "{}", stderr(&o));
+    let left =
+        Command::new("pgrep").args(["-f", &format!("rubsim-(plant|controller).*{}", dir.display())]).output().unwrap();
+    assert!(left.stdout.is_empty(), "processes left: {}", String::from_utf8_lossy(&left.stdout));
+    verified_records(&dir);
+}
+
+#[test]
+fn a_controller_of_another_protocol_version_is_rejected_at_the_handshake() {
+    let dir = temp_dir("version");
+    let wrapper = dir.join("old-controller.sh");
+    std::fs::write(
+        &wrapper,
+        format!("#!/bin/sh\nexec {} --protocol-version 99 \"$@\"\n", bin("rubsim-controller").display()),
+    )
+    .unwrap();
+    std::process::Command::new("chmod").args(["+x", wrapper.to_str().unwrap()]).status().unwrap();
+    let out = dir.join("run");
+    let o = run(&strs(&active(&out, &[&SHORT[..], &["--controller", wrapper.to_str().unwrap()]].concat())));
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("protocol version 99"), "{}", stderr(&o));
+}
+
+#[test]
+fn another_controller_binary_can_be_swapped_in() {
+    let dir = temp_dir("swap");
+    let positioner = bin("rubsim-ring-positioner");
+    let o = run(&strs(&active(&dir, &[&SHORT[..], &["--controller", positioner.to_str().unwrap()]].concat())));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    let phase = csv.lines().next().unwrap().split(',').position(|c| c == "phase").unwrap();
+    // The positioner never leaves "phase 0" and still commands currents.
+    assert!(csv.lines().skip(1).all(|l| l.split(',').nth(phase) == Some("0")));
+    let command_x = csv.lines().next().unwrap().split(',').position(|c| c == "command_x_a").unwrap();
+    assert!(csv.lines().skip(1).any(|l| l.split(',').nth(command_x) != Some("0")));
+}
