@@ -210,3 +210,25 @@ fn another_controller_binary_can_be_swapped_in() {
     let command_x = csv.lines().next().unwrap().split(',').position(|c| c == "command_x_a").unwrap();
     assert!(csv.lines().skip(1).any(|l| l.split(',').nth(command_x) != Some("0")));
 }
+
+#[test]
+fn replay_against_the_controller_binary_agrees_and_finds_a_changed_parameter() {
+    let dir = temp_dir("replay-binary");
+    assert!(run(&strs(&active(&dir, &SHORT))).status.success());
+    let log = dir.join("sync.log");
+    let controller = bin("rubsim-controller");
+    let same = run(&["replay", log.to_str().unwrap(), "--controller", controller.to_str().unwrap()]);
+    assert!(same.status.success(), "{}", stderr(&same));
+    assert!(String::from_utf8_lossy(&same.stdout).contains("no divergence in 6000 records"));
+    let changed = run(&[
+        "replay",
+        log.to_str().unwrap(),
+        "--controller",
+        controller.to_str().unwrap(),
+        "--set",
+        "controller.f_perm=10.5",
+    ]);
+    assert_eq!(changed.status.code(), Some(1));
+    let e = stderr(&changed);
+    assert!(e.contains("first divergence at k = ") && e.contains("field `current_"), "{e}");
+}

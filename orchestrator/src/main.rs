@@ -3,7 +3,7 @@
 //! Exit codes: 0 success, 1 a run or I/O failed, 2 bad input (scenario, `--set`, arguments).
 
 mod compare;
-mod cosim;
+pub mod cosim;
 mod figures;
 mod modes;
 mod paper;
@@ -93,8 +93,8 @@ enum Command {
         #[arg(long, default_value_t = 5.0)]
         peer_timeout: f64,
     },
-    /// The paper's experiment: the passive and the active run of the reference rig (the
-    /// controller in this process), their comparison, and the figures, into DIR.
+    /// The paper's experiment: the passive and the active run of the reference rig (plant and
+    /// controller as two processes), their comparison, and the figures, into DIR.
     Paper {
         #[command(flatten)]
         pair: PairArgs,
@@ -130,11 +130,14 @@ enum Command {
         /// The run's sync.log (its scenario.toml must be beside it).
         log: PathBuf,
         /// Drive the plant open loop with the logged commands and compare its sensor frames.
-        #[arg(long, conflicts_with = "in_process")]
+        #[arg(long, conflicts_with_all = ["in_process", "controller"])]
         plant: bool,
         /// Feed the logged frames to the controller library and compare its commands.
-        #[arg(long)]
+        #[arg(long, conflicts_with = "controller")]
         in_process: bool,
+        /// Feed the logged frames to this controller binary over iceoryx2 and compare its commands.
+        #[arg(long)]
+        controller: Option<PathBuf>,
         /// Change the replayed controller's parameters, e.g. `--set controller.f_perm=12`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
@@ -244,16 +247,21 @@ fn dispatch(command: Command) -> Result<(), Failure> {
             pair.load()?;
             robustness::robustness(&pair.passive, &pair.active, &pair.overrides, &out, jobs)?;
         }
-        Command::Replay { log, plant, in_process, overrides } => {
+        Command::Replay { log, plant, in_process, controller: binary, overrides } => {
             if !log.is_file() {
                 return Err(Failure::Input(format!("{}: no such sync log", log.display())));
             }
-            let report = match (plant, in_process) {
-                (true, _) => replay::replay_plant(&log)?,
-                (false, true) => replay::replay_controller_library(&log, &overrides)?,
-                (false, false) => {
+            let report = match (plant, in_process, &binary) {
+                (true, _, _) => replay::replay_plant(&log)?,
+                (false, true, _) => replay::replay_controller_library(&log, &overrides)?,
+                (false, false, Some(b)) if b.is_file() => replay::replay_controller_binary(&log, b, &overrides)?,
+                (false, false, Some(b)) => {
+                    return Err(Failure::Input(format!("--controller {}: no such file", b.display())))
+                }
+                (false, false, None) => {
                     return Err(Failure::Input(
-                        "say what to replay: --plant, or --in-process for the controller library".into(),
+                        "say what to replay: --plant, --in-process (the controller library) or --controller PATH"
+                            .into(),
                     ))
                 }
             };

@@ -1,11 +1,13 @@
-//! `rubsim paper`: the paper's experiment in one command. The passive and the active run of the
-//! same rig, the comparison against −85 %/−75 %, and the figures.
+//! `rubsim paper`: the paper's experiment in one command. The passive run and the active run of
+//! the same rig (plant and controller as two processes), the comparison against −85 %/−75 %, and
+//! the figures.
 
 use std::path::Path;
 
 use anyhow::Context;
 use plant::scenario::Scenario;
 
+use crate::cosim::{run_two_process, CosimOptions};
 use crate::figures::{Chart, Series};
 use crate::{compare, run};
 use rubsim_orchestrator::setup;
@@ -67,10 +69,13 @@ pub fn paper(
     out: &Path,
 ) -> anyhow::Result<()> {
     let (p_dir, a_dir) = (out.join("passive"), out.join("active"));
-    for (s, file, dir) in [(passive, passive_file, &p_dir), (active, active_file, &a_dir)] {
-        let metrics = run::run(s, setup::controller_config(s)?, file, dir)?;
-        run::report(s, &metrics, dir);
-    }
+    let metrics = run::run(passive, setup::controller_config(passive)?, passive_file, &p_dir)?;
+    run::report(passive, &metrics, &p_dir);
+    // The active ring as the paper ran it: plant and controller in two processes.
+    let config = setup::controller_config(active)?.context("the active scenario has no controller")?;
+    let options = CosimOptions { controller: None, wait: "hybrid".into(), peer_timeout: 5.0 };
+    let metrics = run_two_process(active, config, active_file, &a_dir, &options)?;
+    run::report(active, &metrics, &a_dir);
     compare::compare(&p_dir, &a_dir, &out.join("comparison.json"))?;
     let (p, a) = (Timeseries::read(&p_dir.join("timeseries.csv"))?, Timeseries::read(&a_dir.join("timeseries.csv"))?);
     let (t_on, t_end) = (active.unbalance.t_on, active.timing.t_end);

@@ -141,6 +141,46 @@ pub fn replay_controller_library(log: &Path, overrides: &[String]) -> anyhow::Re
     })
 }
 
+/// Feeds the logged frames to a controller binary over the transport, as the plant would, and
+/// compares its commands with the logged u_k.
+pub fn replay_controller_binary(log: &Path, binary: &Path, overrides: &[String]) -> anyhow::Result<ReplayReport> {
+    use protocol::ipc::{Hello, PlantEndpoint, Timeouts, WaitMode};
+    let (s, _) = open(log, overrides)?;
+    let config = setup::controller_config(&s)?.context("the log's scenario has no controller (a passive run)")?;
+    let prefix = crate::cosim::run_prefix();
+    let params = std::env::temp_dir().join(format!("{prefix}-controller.toml"));
+    std::fs::write(&params, controller::process::ControllerFile { periods: s.periods(), config }.to_toml())?;
+    let mut child = std::process::Command::new(binary)
+        .args(["--service", &prefix, "--params", &params.display().to_string(), "--wait", "hybrid"])
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .with_context(|| format!("cannot start {}", binary.display()))?;
+    let result = (|| {
+        let endpoint = PlantEndpoint::connect(
+            &prefix,
+            WaitMode::Hybrid,
+            Timeouts::default(),
+            &Hello::new(config.dt, s.periods()),
+        )?;
+        replay(log, overrides, |_, record| {
+            endpoint.send(record.frame)?;
+            let command = endpoint.receive(record.frame.k, |c| c.k)?;
+            Ok(first_difference(
+                command_fields(&record.command),
+                command_fields(&command),
+                record.frame.k,
+                record.frame.t,
+            ))
+        })
+    })();
+    let _ = child.kill();
+    let _ = child.wait();
+    let _ = std::fs::remove_file(&params);
+    let _ = protocol::ipc::cleanup_dead_nodes();
+    result
+}
+
 /// Prints a replay's outcome; an error if it diverged or the log is damaged.
 pub fn report(what: &str, r: &ReplayReport) -> anyhow::Result<()> {
     match (&r.divergence, &r.log_error) {
