@@ -115,7 +115,7 @@ fn two_processes_give_bit_identical_files_to_one_process_in_every_wait_mode() {
             );
         }
         let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
-        assert!(summary.contains("\"transport\": \"two-process\""));
+        assert!(summary.contains("\"transport\": \"two-process rubsim-"), "{summary}");
     }
 }
 
@@ -231,4 +231,48 @@ fn replay_against_the_controller_binary_agrees_and_finds_a_changed_parameter() {
     assert_eq!(changed.status.code(), Some(1));
     let e = stderr(&changed);
     assert!(e.contains("first divergence at k = ") && e.contains("field `current_"), "{e}");
+}
+
+/// The run's service prefix, from its summary.
+fn prefix_of(dir: &Path) -> String {
+    let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    let start = summary.find("two-process ").expect("a two-process run") + "two-process ".len();
+    summary[start..].split('"').next().unwrap().to_string()
+}
+
+#[test]
+fn a_non_finite_command_is_refused_and_no_service_is_left_behind() {
+    let dir = temp_dir("nan");
+    let wrapper = dir.join("faulty-controller.sh");
+    std::fs::write(
+        &wrapper,
+        format!("#!/bin/sh\nexec {} --fault-nan-at 1234 \"$@\"\n", bin("rubsim-controller").display()),
+    )
+    .unwrap();
+    std::process::Command::new("chmod").args(["+x", wrapper.to_str().unwrap()]).status().unwrap();
+    let out = dir.join("run");
+    let o = run(&strs(&active(&out, &[&SHORT[..], &["--controller", wrapper.to_str().unwrap()]].concat())));
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(e.contains("the controller process sent a bad command at k = 1234: current_x = NaN"), "{e}");
+    assert_eq!(verified_records(&out), 1234);
+    assert_eq!(protocol::ipc::services_under(&prefix_of(&out)).unwrap(), Vec::<String>::new());
+}
+
+#[test]
+fn a_killed_controller_leaves_no_service_behind() {
+    let dir = temp_dir("residue");
+    let child = spawn(&strs(&active(&dir, &LONG)));
+    wait_for_log(&dir, 100_000);
+    // While the run goes, its services exist (so the check below can fail).
+    let plant = Command::new("pgrep").args(["-af", &format!("rubsim-plant.*{}", dir.display())]).output().unwrap();
+    let line = String::from_utf8_lossy(&plant.stdout).into_owned();
+    let prefix =
+        line.split_whitespace().skip_while(|w| *w != "--service").nth(1).expect("the plant's --service").to_string();
+    assert!(protocol::ipc::services_under(&prefix).unwrap().len() >= 5, "services of a running co-simulation");
+    signal(&format!("rubsim-controller.*{}", dir.display()), "-KILL");
+    let o = watchdog(child, Duration::from_secs(20));
+    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(prefix_of(&dir), prefix);
+    assert_eq!(protocol::ipc::services_under(&prefix).unwrap(), Vec::<String>::new());
 }

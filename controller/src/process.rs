@@ -57,6 +57,9 @@ pub struct ControllerArgs {
     /// Greet the plant with this protocol version instead of ours (to test the handshake).
     #[arg(long, hide = true)]
     pub protocol_version: Option<u64>,
+    /// Answer period K with a non-finite current (to test the plant's command check).
+    #[arg(long, hide = true, value_name = "K")]
+    pub fault_nan_at: Option<u64>,
 }
 
 /// The common life of a controller process: parse the wait mode, pin, connect and greet, answer
@@ -82,6 +85,15 @@ pub fn run(
         hello.protocol_version = v;
     }
     let timeouts = Timeouts { peer: std::time::Duration::from_secs_f64(args.peer_timeout), ..Timeouts::default() };
+    let mut law = law;
+    let fault = args.fault_nan_at;
+    let law = move |frame: &SensorFrame| {
+        let command = law(frame);
+        match fault {
+            Some(k) if frame.k == k => ActuatorCommand { current_x: f64::NAN, ..command },
+            _ => command,
+        }
+    };
     match serve(&args.service, mode, timeouts, &hello, law) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

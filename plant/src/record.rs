@@ -103,7 +103,7 @@ pub struct Summary {
     pub scenario_file: String,
     /// Passive or active.
     pub mode: Mode,
-    /// Where the controller ran: "in-process" or "two-process".
+    /// Where the controller ran: "in-process", or "two-process SERVICE_PREFIX".
     pub transport: String,
     /// "ok" or "failed".
     pub status: &'static str,

@@ -421,6 +421,24 @@ pub fn cleanup_dead_nodes() -> Result<u64, IpcError> {
     Ok(node.try_cleanup_dead_nodes().cleanups)
 }
 
+/// The services that exist under `prefix` (empty once a run has ended and its resources are
+/// gone: the check for shared-memory residue).
+pub fn services_under(prefix: &str) -> Result<Vec<String>, IpcError> {
+    set_log_level_from_env_or(LogLevel::Error);
+    let mut names = Vec::new();
+    let wanted = format!("{prefix}/");
+    ipc::Service::list(Config::global_config(), |details| {
+        let name = details.static_details.name().to_string();
+        if name.starts_with(&wanted) {
+            names.push(name);
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(transport)?;
+    names.sort();
+    Ok(names)
+}
+
 /// Pins the calling process to one CPU core (DESIGN.md §5: plant and controller on different
 /// cores when there are two). Best effort: a core that does not exist is ignored.
 pub fn pin_to_cpu(cpu: usize) {

@@ -128,7 +128,9 @@ fn main() -> ExitCode {
         }
     };
     let label = args.label.clone().unwrap_or_else(|| args.scenario.clone());
-    if let Err(e) = recorder.finish(&args.out, &s, &label, "two-process", &rig, error.clone()) {
+    if let Err(e) =
+        recorder.finish(&args.out, &s, &label, &format!("two-process {}", args.service), &rig, error.clone())
+    {
         return fail(1, format!("cannot write the run's files: {e}"));
     }
     match error {
