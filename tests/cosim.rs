@@ -89,6 +89,15 @@ fn signal(pattern: &str, signal: &str) {
     assert!(status.success(), "no process matched {pattern}");
 }
 
+/// A controller binary that is `rubsim-controller` with `flag` added (a hidden test flag).
+fn controller_with(dir: &Path, flag: &str) -> PathBuf {
+    let wrapper = dir.join("controller-with-flag.sh");
+    let script = format!("#!/bin/sh\nexec {} {flag} \"$@\"\n", bin("rubsim-controller").display());
+    std::fs::write(&wrapper, script).unwrap();
+    assert!(Command::new("chmod").args(["+x", wrapper.to_str().unwrap()]).status().unwrap().success());
+    wrapper
+}
+
 /// Every record of the log verifies; returns their number.
 fn verified_records(dir: &Path) -> usize {
     let o = run(&["log", dir.join("sync.log").to_str().unwrap(), "--csv"]);
@@ -184,13 +193,7 @@ fn ctrl_c_stops_both_processes_and_keeps_the_log() {
 #[test]
 fn a_controller_of_another_protocol_version_is_rejected_at_the_handshake() {
     let dir = temp_dir("version");
-    let wrapper = dir.join("old-controller.sh");
-    std::fs::write(
-        &wrapper,
-        format!("#!/bin/sh\nexec {} --protocol-version 99 \"$@\"\n", bin("rubsim-controller").display()),
-    )
-    .unwrap();
-    std::process::Command::new("chmod").args(["+x", wrapper.to_str().unwrap()]).status().unwrap();
+    let wrapper = controller_with(&dir, "--protocol-version 99");
     let out = dir.join("run");
     let o = run(&strs(&active(&out, &[&SHORT[..], &["--controller", wrapper.to_str().unwrap()]].concat())));
     assert_eq!(o.status.code(), Some(1));
@@ -243,13 +246,7 @@ fn prefix_of(dir: &Path) -> String {
 #[test]
 fn a_non_finite_command_is_refused_and_no_service_is_left_behind() {
     let dir = temp_dir("nan");
-    let wrapper = dir.join("faulty-controller.sh");
-    std::fs::write(
-        &wrapper,
-        format!("#!/bin/sh\nexec {} --fault-nan-at 1234 \"$@\"\n", bin("rubsim-controller").display()),
-    )
-    .unwrap();
-    std::process::Command::new("chmod").args(["+x", wrapper.to_str().unwrap()]).status().unwrap();
+    let wrapper = controller_with(&dir, "--fault-nan-at 1234");
     let out = dir.join("run");
     let o = run(&strs(&active(&out, &[&SHORT[..], &["--controller", wrapper.to_str().unwrap()]].concat())));
     assert_eq!(o.status.code(), Some(1));

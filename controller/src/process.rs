@@ -30,6 +30,14 @@ impl ControllerFile {
         Ok(file)
     }
 
+    /// Reads `--params` for the binary `name`, or says why not (exit code 2).
+    pub fn read_for(name: &str, args: &ControllerArgs) -> Result<Self, ExitCode> {
+        Self::read(&args.params).map_err(|e| {
+            eprintln!("{name}: {e}");
+            ExitCode::from(2)
+        })
+    }
+
     /// The file's text.
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("a controller file always serialises")

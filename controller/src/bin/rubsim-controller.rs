@@ -8,12 +8,9 @@ use rubsim_controller::ControllerState;
 
 fn main() -> ExitCode {
     let args = ControllerArgs::parse();
-    let file = match ControllerFile::read(&args.params) {
+    let file = match ControllerFile::read_for("rubsim-controller", &args) {
         Ok(f) => f,
-        Err(e) => {
-            eprintln!("rubsim-controller: {e}");
-            return ExitCode::from(2);
-        }
+        Err(code) => return code,
     };
     let config = file.config;
     let mut state = ControllerState::default();

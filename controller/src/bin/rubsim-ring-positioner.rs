@@ -10,12 +10,9 @@ use rubsim_controller::RingPositioner;
 
 fn main() -> ExitCode {
     let args = ControllerArgs::parse();
-    let file = match ControllerFile::read(&args.params) {
+    let file = match ControllerFile::read_for("rubsim-ring-positioner", &args) {
         Ok(f) => f,
-        Err(e) => {
-            eprintln!("rubsim-ring-positioner: {e}");
-            return ExitCode::from(2);
-        }
+        Err(code) => return code,
     };
     let positioner = RingPositioner {
         ring_loop: file.config.parameters.ring_loop(),
