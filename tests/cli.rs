@@ -2,13 +2,25 @@
 //! modes. Each test works in its own temporary directory.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
+use std::time::Duration;
+
+#[path = "support.rs"]
+mod support;
+use support::watchdog;
 
 const PASSIVE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/passive-500rpm.toml");
 const ACTIVE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/active-500rpm.toml");
 
+/// Runs `rubsim` under a watchdog (an active run starts two processes).
 fn rubsim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rubsim")).args(args).output().expect("rubsim runs")
+    let child = Command::new(env!("CARGO_BIN_EXE_rubsim"))
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("rubsim starts");
+    watchdog(child, Duration::from_secs(120))
 }
 
 fn stderr(o: &Output) -> String {

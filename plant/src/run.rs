@@ -59,8 +59,8 @@ impl<F: FnMut(&SensorFrame) -> ActuatorCommand> ControllerLink for Computed<F> {
         Ok(())
     }
 
-    fn collect(&mut self, k: u64) -> Result<ActuatorCommand, Self::Error> {
-        Ok(self.pending.take().unwrap_or(ActuatorCommand { k, ..Default::default() }))
+    fn collect(&mut self, _k: u64) -> Result<ActuatorCommand, Self::Error> {
+        Ok(self.pending.take().expect("the run loop publishes y_k before it collects u_k"))
     }
 }
 
