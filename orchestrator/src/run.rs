@@ -7,7 +7,7 @@ use controller::{ControllerConfig, ControllerState};
 use plant::metrics::RunMetrics;
 use plant::record::Recorder;
 use plant::rig::Rig;
-use plant::run::{passive, run_closed_loop, Computed, RunError};
+use plant::run::{passive, run_closed_loop, Computed};
 use plant::scenario::Scenario;
 use rubsim_orchestrator::setup;
 
@@ -34,11 +34,7 @@ pub fn run(
             });
             run_closed_loop(&mut rig, s.periods(), &mut link, record).err().map(|e| e.to_string())
         }
-        None => match run_closed_loop(&mut rig, s.periods(), &mut passive(), record) {
-            Ok(()) => None,
-            Err(RunError::Controller(never)) => match never {},
-            Err(e) => Some(e.to_string()),
-        },
+        None => run_closed_loop(&mut rig, s.periods(), &mut passive(), record).err().map(|e| e.to_string()),
     };
     let summary = recorder
         .finish(out, s, scenario_file, "in-process", &rig, error.clone())
