@@ -19,10 +19,12 @@ use crate::scenario::{Mode, Scenario};
 /// Column header of `timeseries.csv`, units in the names. Row k: state at t_k, force over
 /// [t_k, t_k + ΔtC].
 /// The actuator columns are zero for a passive ring; `phase` is the controller's (0 inactive,
-/// 1 approach, 2 contact) and `command_*` is u_k, applied from t_{k+1}.
+/// 1 approach, 2 contact) and `command_*` is u_k, applied from t_{k+1}; `actuator_force_*` is
+/// the magnet force on the ring at t_k (coil current and ring position at t_k).
 pub const CSV_HEADER: &str =
     "t_s,rotor_x_m,rotor_y_m,ring_x_m,ring_y_m,shaft_max_deflection_m,contact_force_n,stop_force_n,\
-encoder_angle_rad,coil_current_x_a,coil_current_y_a,command_x_a,command_y_a,phase,contact_iterations";
+encoder_angle_rad,coil_current_x_a,coil_current_y_a,command_x_a,command_y_a,phase,contact_iterations,\
+actuator_force_x_n,actuator_force_y_n";
 
 /// Creates (or truncates) a file of a run for writing, refusing to follow a symbolic link: a link
 /// planted in a run directory cannot redirect the run's output out of it.
@@ -63,7 +65,7 @@ impl TimeseriesWriter {
         let c = &s.command;
         writeln!(
             self.out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             f.t,
             f.rotor_x,
             f.rotor_y,
@@ -78,7 +80,9 @@ impl TimeseriesWriter {
             c.current_x,
             c.current_y,
             c.phase,
-            s.contact_iterations
+            s.contact_iterations,
+            s.actuator_force[0],
+            s.actuator_force[1]
         )?;
         self.out.flush()
     }
@@ -269,6 +273,7 @@ pub fn read_timeseries(path: &Path) -> std::io::Result<Vec<Sample>> {
             contact_force: v[6],
             stop_force: v[7],
             coil_current: [v[9], v[10]],
+            actuator_force: [v[15], v[16]],
             command: protocol::ActuatorCommand { k, current_x: v[11], current_y: v[12], phase: v[13] as u64 },
             contact_iterations: v[14] as usize,
         });
@@ -345,4 +350,53 @@ impl Summary {
 pub fn write_json(path: &Path, value: &impl Serialize) -> std::io::Result<()> {
     let text = serde_json::to_string_pretty(value).map_err(std::io::Error::other)?;
     write_file(path, (text + "\n").as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// What the writer puts in `timeseries.csv`, `read_timeseries` gives back bit for bit, the
+    /// actuator forces of the last two columns included.
+    #[test]
+    fn the_time_series_reads_back_what_was_written() {
+        let samples: Vec<Sample> = (0..5u64)
+            .map(|k| {
+                let x = (k as f64 + 1.0) / 3.0;
+                Sample {
+                    frame: protocol::SensorFrame {
+                        k,
+                        t: k as f64 * 1e-4,
+                        rotor_x: 1e-4 * x,
+                        rotor_y: -2e-4 * x,
+                        ring_x: 3e-5 * x,
+                        ring_y: -4e-5 * x,
+                        encoder_angle: 0.1 * x,
+                    },
+                    shaft_deflection: 5e-4 * x,
+                    contact_force: 10.0 * x,
+                    stop_force: 0.5 * x,
+                    coil_current: [0.3 * x, -0.2 * x],
+                    actuator_force: [123.456 * x, -1.0 / (7.0 * x)],
+                    command: protocol::ActuatorCommand { k, current_x: 0.25 * x, current_y: -0.125 * x, phase: k % 3 },
+                    contact_iterations: k as usize * 7,
+                }
+            })
+            .collect();
+        let dir = std::env::temp_dir().join(format!("rubsim-record-roundtrip-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("timeseries.csv");
+        let mut writer = TimeseriesWriter::create(&path).unwrap();
+        for s in &samples {
+            writer.write(s).unwrap();
+        }
+        writer.finish().unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.starts_with(CSV_HEADER) && CSV_HEADER.ends_with(",actuator_force_x_n,actuator_force_y_n"));
+        let back = read_timeseries(&path).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(back, samples);
+        let x = 5.0 / 3.0;
+        assert_eq!(back[4].actuator_force, [123.456 * x, -1.0 / (7.0 * x)]);
+    }
 }

@@ -22,6 +22,9 @@ pub struct Sample {
     pub stop_force: f64,
     /// Coil control currents at t_k [A].
     pub coil_current: [f64; 2],
+    /// Magnet forces on the ring (F_x, F_y) at t_k [N], from the coil currents and the ring
+    /// position at t_k ([`Rig::actuator_force`]); zero for a passive ring.
+    pub actuator_force: [f64; 2],
     /// The command u_k the controller answered y_k with (applied from t_{k+1}).
     pub command: ActuatorCommand,
     /// Largest number of prox iterations in a step of the period.
@@ -98,6 +101,7 @@ pub fn run_closed_loop<C: ControllerLink>(
         controller.publish(&frame).map_err(RunError::Controller)?;
         let shaft_deflection = rig.largest_deflection();
         let coil_current = rig.coil_current();
+        let actuator_force = rig.actuator_force();
         let period = rig.step_period()?;
         let command = controller.collect(k).map_err(RunError::Controller)?;
         previous = command;
@@ -107,6 +111,7 @@ pub fn run_closed_loop<C: ControllerLink>(
             contact_force: period.contact_impulse / dt_controller,
             stop_force: period.stop_impulse / dt_controller,
             coil_current,
+            actuator_force,
             command,
             contact_iterations: period.max_iterations,
         })

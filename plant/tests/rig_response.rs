@@ -206,3 +206,36 @@ fn rig_parameters_that_make_no_rig_are_errors_that_name_the_cause() {
     assert!(matches!(e, RigError::NotMultiple { .. }), "{e}");
     assert!(e.to_string().contains("1.5e-5") || e.to_string().contains("0.000015"), "{e}");
 }
+
+/// `Rig::actuator_force` is the magnet law at the coil currents and ring position: on an active
+/// rig after periods of a nonzero command (currents lagging it, ring moved), and [0, 0] on a
+/// passive rig given the same command.
+#[test]
+fn the_actuator_force_is_the_magnet_law_at_the_coil_current_and_ring_position() {
+    use protocol::ActuatorCommand;
+    use rubsim_plant::actuator::ActuatorParameters;
+    let command = ActuatorCommand { k: 0, current_x: 0.4, current_y: -0.25, phase: 0 };
+    let s = scenario(&["mode=\"active\""]);
+    let mut rig = Rig::from_scenario(&s).unwrap();
+    assert_eq!(rig.actuator_force(), [0.0, 0.0], "no current, ring centred: the magnets cancel");
+    rig.apply(&command);
+    for _ in 0..3 {
+        rig.step_period().unwrap();
+    }
+    let act = ActuatorParameters::of(&s.actuator);
+    let [ix, iy] = rig.coil_current();
+    let q = rig.integrator().q();
+    let (x, y) = (q[rig.ring_dofs().0], q[rig.ring_dofs().1]);
+    assert!(ix > 0.0 && ix < command.current_x && iy < 0.0 && iy > command.current_y, "currents {ix}, {iy}");
+    assert!(x > 0.0 && y < 0.0, "ring at ({x}, {y})");
+    let force = rig.actuator_force();
+    assert_eq!(force, [act.force(ix, x), act.force(iy, y)]);
+    assert!(force[0] > 100.0 && force[1] < -50.0, "force {force:?}");
+
+    let mut passive = Rig::from_scenario(&scenario(&["mode=\"passive\""])).unwrap();
+    passive.apply(&command);
+    for _ in 0..3 {
+        passive.step_period().unwrap();
+    }
+    assert_eq!(passive.actuator_force(), [0.0, 0.0]);
+}

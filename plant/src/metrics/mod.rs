@@ -1,6 +1,6 @@
 //! The measurements of a run (docs/metrics.md), computed from the per-period samples: contact
-//! force, deflections, the whirl of the rotor centre and of the contact direction, the ring, and
-//! the steadiness of every figure of the steady window.
+//! force, deflections, the whirl of the rotor centre and of the contact direction, the ring, what
+//! the actuators deliver, and the steadiness of every figure of the steady window.
 
 mod steady;
 mod whirl;
@@ -30,6 +30,8 @@ pub struct MetricWindows {
     pub whirl_noise_floor: f64,
     /// Largest relative drift between the steady window's halves of a steady figure [-].
     pub drift_limit: f64,
+    /// The ring is on actuators (active mode); without, the actuator figures are zero.
+    pub actuated: bool,
 }
 
 impl MetricWindows {
@@ -42,6 +44,7 @@ impl MetricWindows {
             contact_threshold: s.metrics.contact_threshold,
             whirl_noise_floor: s.metrics.whirl_noise_floor,
             drift_limit: s.metrics.drift_limit,
+            actuated: s.mode == crate::scenario::Mode::Active,
         }
     }
 }
@@ -115,6 +118,23 @@ pub struct RingMetrics {
     pub ring_peak_axis_m: f64,
 }
 
+/// What the actuators deliver over the whole run, sampled once per controller period at t_k
+/// (zero for a passive ring, which has no coils).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ActuatorMetrics {
+    /// Peak magnet force on the ring over the periods and both axes, max |F_x|, |F_y| [N].
+    pub peak_force_n: f64,
+    /// Peak coil control current over the periods and both axes, max |i_x|, |i_y| [A]; at most
+    /// the bias current i0, to which the amplifier limits the command.
+    pub peak_current_a: f64,
+    /// RMS coil control current over the periods and both axes, √(Σ(i_x² + i_y²)/(2n)) [A]:
+    /// the coils' thermal load.
+    pub rms_current_a: f64,
+    /// Peak stroke along one axis, max(|x_a|, |y_a|) [m]: `ring.ring_peak_axis_m`, as the travel
+    /// the actuators must allow.
+    pub peak_stroke_m: f64,
+}
+
 /// Where the steady part lies and which of its figures are transient.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Steadiness {
@@ -141,6 +161,8 @@ pub struct RunMetrics {
     pub whirl: WhirlMetrics,
     /// Ring and controller.
     pub ring: RingMetrics,
+    /// What the actuators deliver.
+    pub actuator: ActuatorMetrics,
     /// Steadiness of the steady part's figures.
     pub steadiness: Steadiness,
 }
@@ -186,6 +208,12 @@ pub struct Accumulator {
     peak_stop_force: f64,
     ring_peak: f64,
     ring_peak_axis: f64,
+    /// Samples of the whole run.
+    count: usize,
+    peak_actuator_force: f64,
+    peak_current: f64,
+    /// Σ (i_x² + i_y²) over the whole run, in period order.
+    sum_current_squared: f64,
 }
 
 impl Accumulator {
@@ -206,6 +234,10 @@ impl Accumulator {
             peak_stop_force: 0.0,
             ring_peak: 0.0,
             ring_peak_axis: 0.0,
+            count: 0,
+            peak_actuator_force: 0.0,
+            peak_current: 0.0,
+            sum_current_squared: 0.0,
         }
     }
 
@@ -224,6 +256,11 @@ impl Accumulator {
         self.peak_stop_force = self.peak_stop_force.max(s.stop_force);
         self.ring_peak = self.ring_peak.max(s.frame.ring_x.hypot(s.frame.ring_y));
         self.ring_peak_axis = self.ring_peak_axis.max(s.frame.ring_x.abs().max(s.frame.ring_y.abs()));
+        let ([fx, fy], [ix, iy]) = (s.actuator_force, s.coil_current);
+        self.count += 1;
+        self.peak_actuator_force = self.peak_actuator_force.max(fx.abs().max(fy.abs()));
+        self.peak_current = self.peak_current.max(ix.abs().max(iy.abs()));
+        self.sum_current_squared += ix * ix + iy * iy;
         if t < self.w.t_on {
             return;
         }
@@ -295,6 +332,16 @@ impl Accumulator {
             ring_peak_m: self.ring_peak,
             ring_peak_axis_m: self.ring_peak_axis,
         };
+        let actuator = if w.actuated {
+            ActuatorMetrics {
+                peak_force_n: self.peak_actuator_force,
+                peak_current_a: self.peak_current,
+                rms_current_a: (self.sum_current_squared / (2 * self.count.max(1)) as f64).sqrt(),
+                peak_stroke_m: self.ring_peak_axis,
+            }
+        } else {
+            ActuatorMetrics { peak_force_n: 0.0, peak_current_a: 0.0, rms_current_a: 0.0, peak_stroke_m: 0.0 }
+        };
         let figures = [
             ("contact.steady_contact_fraction", contact.steady_contact_fraction),
             ("contact.steady_mean_force_n", contact.steady_mean_force_n),
@@ -311,7 +358,7 @@ impl Accumulator {
             steady: transient.is_empty(),
             transient,
         };
-        RunMetrics { contact, deflection, whirl, ring, steadiness }
+        RunMetrics { contact, deflection, whirl, ring, actuator, steadiness }
     }
 }
 
@@ -339,6 +386,7 @@ mod tests {
             contact_threshold: 1e-3,
             whirl_noise_floor: 1e-8,
             drift_limit: 0.01,
+            actuated: false,
         };
         let sample = |k: u64| {
             let t = k as f64 * 1e-4;
@@ -363,5 +411,51 @@ mod tests {
         assert_eq!(streamed.deflection, tail.deflection);
         assert_eq!(streamed.contact.steady_mean_force_n, tail.contact.steady_mean_force_n);
         assert_eq!(streamed.contact.peak_force_n, 6.0);
+    }
+
+    /// The four actuator figures against hand-computed values: over one full cycle of 16 periods
+    /// i_x = 0.3 sin θ_k, i_y = 0.4 cos θ_k (θ_k = 2πk/16), so Σ sin² = Σ cos² = 8 and
+    /// RMS = √((0.09·8 + 0.16·8)/32) = 0.25 A, peak 0.4 A (|cos| = 1 at k = 0 and 8); the peak
+    /// force −250 N on y and the peak stroke −0.7 mm on x lie before t_on (whole-run figures).
+    /// Zero for a passive ring whatever the samples say.
+    #[test]
+    fn the_actuator_figures_match_hand_computed_values() {
+        let w = MetricWindows {
+            t_on: 0.001,
+            t_end: 0.0016,
+            steady_window: 0.0004,
+            contact_threshold: 1e-3,
+            whirl_noise_floor: 1e-8,
+            drift_limit: 0.01,
+            actuated: true,
+        };
+        let samples: Vec<Sample> = (0..16u64)
+            .map(|k| {
+                let theta = std::f64::consts::TAU * k as f64 / 16.0;
+                let mut s = Sample::default();
+                s.frame.k = k;
+                s.frame.t = k as f64 * 1e-4;
+                s.coil_current = [0.3 * theta.sin(), 0.4 * theta.cos()];
+                s.actuator_force = [100.0 * theta.sin(), -100.0 * theta.cos()];
+                s.frame.ring_x = 2e-4 * theta.cos();
+                s.frame.ring_y = 3e-4 * theta.sin();
+                if k == 3 {
+                    s.actuator_force[1] = -250.0;
+                    s.frame.ring_x = -7e-4;
+                }
+                s
+            })
+            .collect();
+        let m = compute(&samples, &w).actuator;
+        assert_eq!(m.peak_force_n, 250.0);
+        assert_eq!(m.peak_current_a, 0.4);
+        assert!((m.rms_current_a - 0.25).abs() < 1e-15, "rms {}", m.rms_current_a);
+        assert_eq!(m.peak_stroke_m, 7e-4);
+        assert_eq!(m.peak_stroke_m, compute(&samples, &w).ring.ring_peak_axis_m);
+        let passive = compute(&samples, &MetricWindows { actuated: false, ..w }).actuator;
+        assert_eq!(
+            passive,
+            ActuatorMetrics { peak_force_n: 0.0, peak_current_a: 0.0, rms_current_a: 0.0, peak_stroke_m: 0.0 }
+        );
     }
 }

@@ -302,6 +302,22 @@ impl Rig {
         self.coils.current
     }
 
+    /// The actuators' magnet forces on the ring (F_x, F_y) [N], + towards +x (+y): the force law
+    /// [`ActuatorParameters::force`] that [`Rig::step`] applies, here at the present coil currents
+    /// and ring position (the step takes both at its midpoint); [0, 0] without actuators.
+    pub fn actuator_force(&self) -> [f64; 2] {
+        match self.actuator {
+            None => [0.0, 0.0],
+            Some(act) => {
+                let q = self.integrator.q();
+                [
+                    act.force(self.coils.current[0], q[self.ring_dofs.0]),
+                    act.force(self.coils.current[1], q[self.ring_dofs.1]),
+                ]
+            }
+        }
+    }
+
     /// Sets the mechanical state (q, u) at time `t` (tests, initial conditions); the coils keep
     /// theirs.
     pub fn set_state(&mut self, t: f64, q: &[f64], u: &[f64]) {
