@@ -12,6 +12,7 @@ use support::{rubsim, stderr};
 const PASSIVE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/passive-500rpm.toml");
 const ACTIVE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/active-500rpm.toml");
 const EXTENDED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/active-extended-500rpm.toml");
+const MAP: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../studies/robustness-map.toml");
 const SCENARIOS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios");
 const SHORT: [&str; 6] =
     ["--set", "unbalance.t_on=0.1", "--set", "timing.t_end=1.2", "--set", "metrics.steady_window=0.5"];
@@ -167,6 +168,8 @@ fn robustness_prints_a_table_per_configuration_and_the_points_each_passes() {
         "robustness",
         "--out",
         dir.to_str().unwrap(),
+        "--map",
+        MAP,
         "--baseline",
         PASSIVE,
         "--active",
@@ -189,6 +192,9 @@ fn robustness_prints_a_table_per_configuration_and_the_points_each_passes() {
         "{out}"
     );
     let r = json(&dir.join("robustness.json"));
+    // The map is the study file's: F_u × μ of studies/robustness-map.toml.
+    assert_eq!(r["map"]["forces"], serde_json::json!([10.0, 20.0, 30.0, 40.0]));
+    assert_eq!(r["map"]["frictions"], serde_json::json!([0.2, 0.3, 0.5]));
     let configurations = r["map"]["configurations"].as_array().unwrap();
     let labels: Vec<&str> = configurations.iter().map(|c| c["configuration"]["label"].as_str().unwrap()).collect();
     assert_eq!(labels, ["stiff ring", "soft mount 9e4/8.5e2", "active-500rpm", "active-extended-500rpm"]);

@@ -11,6 +11,7 @@ use support::{bin, rubsim, stderr};
 
 const PASSIVE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/passive-500rpm.toml");
 const ACTIVE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/active-500rpm.toml");
+const MAP: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../studies/robustness-map.toml");
 const SHORT: [&str; 6] =
     ["--set", "unbalance.t_on=0.05", "--set", "timing.t_end=0.3", "--set", "metrics.steady_window=0.1"];
 
@@ -143,8 +144,13 @@ fn every_hostile_input_exits_2_naming_what_is_wrong_without_a_panic() {
     ));
     cases.push(case(
         "mount of three numbers",
-        &["robustness", "--out", &out, "--baseline", PASSIVE, "--active", ACTIVE, "--mount", "1,2,3"],
+        &["robustness", "--out", &out, "--map", MAP, "--baseline", PASSIVE, "--active", ACTIVE, "--mount", "1,2,3"],
         &["--mount"],
+    ));
+    cases.push(case(
+        "map that is not a study file",
+        &["robustness", "--out", &out, "--map", PASSIVE, "--baseline", PASSIVE, "--active", ACTIVE],
+        &["passive-500rpm.toml", "unknown field"],
     ));
     cases.push(case(
         "active baseline",

@@ -210,6 +210,136 @@ impl Chart<'_> {
     }
 }
 
+/// A heat map: one coloured cell per (x, y) value with its number written in it; empty cells
+/// (no run) are grey.
+pub struct Heatmap<'a> {
+    /// Title.
+    pub title: String,
+    /// x-axis label.
+    pub x_label: &'a str,
+    /// y-axis label.
+    pub y_label: &'a str,
+    /// Column labels, left to right.
+    pub columns: Vec<String>,
+    /// Row labels, bottom to top.
+    pub rows: Vec<String>,
+    /// values[row][column].
+    pub values: Vec<Vec<Option<f64>>>,
+}
+
+/// A colour of the viridis scale at f ∈ [0, 1], interpolated between five of its stops.
+fn viridis(f: f64) -> String {
+    const STOPS: [(f64, f64, f64); 5] =
+        [(68.0, 1.0, 84.0), (59.0, 82.0, 139.0), (33.0, 145.0, 140.0), (94.0, 201.0, 98.0), (253.0, 231.0, 37.0)];
+    let x = f.clamp(0.0, 1.0) * 4.0;
+    let i = (x.floor() as usize).min(3);
+    let t = x - i as f64;
+    let (a, b) = (STOPS[i], STOPS[i + 1]);
+    let mix = |u: f64, v: f64| (u + (v - u) * t).round() as u8;
+    format!("#{:02x}{:02x}{:02x}", mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+impl Heatmap<'_> {
+    /// Writes the heat map to `path`.
+    pub fn write(&self, path: &Path) -> std::io::Result<()> {
+        let known = || self.values.iter().flatten().flatten().copied();
+        let (lo, hi) = known().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        let (pw, ph) = (WIDTH - LEFT - RIGHT - 60.0, HEIGHT - TOP - BOTTOM);
+        let (cw, ch) = (pw / self.columns.len().max(1) as f64, ph / self.rows.len().max(1) as f64);
+        let mut svg = String::new();
+        let _ = writeln!(
+            svg,
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{HEIGHT}" font-family="sans-serif" font-size="13">"#
+        );
+        let _ = writeln!(svg, r#"<rect width="100%" height="100%" fill="white"/>"#);
+        let _ = writeln!(
+            svg,
+            r#"<text x="{}" y="28" font-size="16" text-anchor="middle">{}</text>"#,
+            WIDTH / 2.0,
+            escape(&self.title)
+        );
+        for (r, row) in self.values.iter().enumerate() {
+            let y = TOP + ph - (r + 1) as f64 * ch;
+            for (c, value) in row.iter().enumerate() {
+                let x = LEFT + c as f64 * cw;
+                let (fill, text) = match value {
+                    Some(v) => {
+                        let f = if hi > lo { (v - lo) / (hi - lo) } else { 0.5 };
+                        (viridis(f), format!("{v:.4}"))
+                    }
+                    None => ("#cccccc".to_string(), "–".to_string()),
+                };
+                let ink = if value.is_some_and(|v| hi > lo && (v - lo) / (hi - lo) > 0.6) { "black" } else { "white" };
+                let _ = writeln!(
+                    svg,
+                    r#"<rect x="{x:.1}" y="{y:.1}" width="{cw:.1}" height="{ch:.1}" fill="{fill}" stroke="white"/>"#
+                );
+                let _ = writeln!(
+                    svg,
+                    r#"<text x="{:.1}" y="{:.1}" text-anchor="middle" fill="{ink}">{}</text>"#,
+                    x + cw / 2.0,
+                    y + ch / 2.0 + 4.0,
+                    escape(&format_tick_text(&text))
+                );
+            }
+        }
+        for (c, label) in self.columns.iter().enumerate() {
+            let x = LEFT + (c as f64 + 0.5) * cw;
+            let _ = writeln!(
+                svg,
+                r#"<text x="{x:.1}" y="{}" text-anchor="middle">{}</text>"#,
+                TOP + ph + 18.0,
+                escape(label)
+            );
+        }
+        for (r, label) in self.rows.iter().enumerate() {
+            let y = TOP + ph - (r as f64 + 0.5) * ch + 4.0;
+            let _ = writeln!(svg, r#"<text x="{}" y="{y:.1}" text-anchor="end">{}</text>"#, LEFT - 6.0, escape(label));
+        }
+        let _ = writeln!(
+            svg,
+            r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#,
+            LEFT + pw / 2.0,
+            HEIGHT - 15.0,
+            escape(self.x_label)
+        );
+        let _ = writeln!(
+            svg,
+            r#"<text x="20" y="{}" text-anchor="middle" transform="rotate(-90 20 {})">{}</text>"#,
+            TOP + ph / 2.0,
+            TOP + ph / 2.0,
+            escape(self.y_label)
+        );
+        // The colour scale, low at the bottom.
+        let sx = LEFT + pw + 20.0;
+        for i in 0..20 {
+            let f = i as f64 / 19.0;
+            let y = TOP + ph - (i + 1) as f64 * ph / 20.0;
+            let _ = writeln!(
+                svg,
+                r#"<rect x="{sx}" y="{y:.1}" width="16" height="{:.1}" fill="{}"/>"#,
+                ph / 20.0 + 0.5,
+                viridis(f)
+            );
+        }
+        if lo.is_finite() {
+            let _ = writeln!(svg, r#"<text x="{}" y="{}">{}</text>"#, sx, TOP + ph + 16.0, format_tick(lo));
+            let _ = writeln!(svg, r#"<text x="{}" y="{}">{}</text>"#, sx, TOP - 6.0, format_tick(hi));
+        }
+        svg.push_str("</svg>\n");
+        plant::record::write_file(path, svg.as_bytes())
+    }
+}
+
+/// A cell's number without trailing zeros.
+fn format_tick_text(text: &str) -> String {
+    if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        text.to_string()
+    }
+}
+
 fn format_tick(t: f64) -> String {
     let s = format!("{t:.6}");
     let s = s.trim_end_matches('0').trim_end_matches('.');

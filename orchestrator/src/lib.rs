@@ -9,3 +9,4 @@ pub mod run;
 pub mod rundir;
 pub mod setup;
 pub mod soft_mount;
+pub mod study;

@@ -7,6 +7,7 @@ mod figures;
 mod modes;
 mod paper;
 mod replay;
+mod study_cmd;
 
 use rubsim_orchestrator::compare::Column;
 use rubsim_orchestrator::robustness::Configuration;
@@ -183,11 +184,14 @@ enum Command {
         #[arg(long)]
         json: Option<PathBuf>,
     },
-    /// The robustness map (F_u 10–40 N × μ 0.2–0.5) for every configuration: the stiff ring, the
+    /// The robustness map (F_u × μ of studies/robustness-map.toml) for every configuration: the stiff ring, the
     /// best soft mount and the controllers, each judged at every point by the paper's criteria.
     Robustness {
         #[command(flatten)]
         configs: ConfigArgs,
+        /// The study file whose conditions (unbalance.force × contact.mu) are the map.
+        #[arg(long, default_value = "studies/robustness-map.toml")]
+        map: PathBuf,
         /// Use this soft mount, `K,C` [N/m, N s/m], instead of searching for the best.
         #[arg(long, value_delimiter = ',', value_name = "K,C", allow_negative_numbers = true)]
         mount: Option<Vec<f64>>,
@@ -198,6 +202,10 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// A design study (docs/studies.md): run a study file's points (`rubsim study SPEC --out DIR`),
+    /// list the best designs of a finished one (`rubsim study DIR --best`), or merge the shards of
+    /// one (`rubsim study merge DIR… --out DIR`).
+    Study(study_cmd::StudyArgs),
     /// Replay a sync log: feed one side of the loop with the other side's logged messages and
     /// compare bit for bit; reports the first divergence.
     Replay {
@@ -297,7 +305,7 @@ fn warn_about_size(s: &Scenario) {
 
 /// A failure with its exit code.
 #[derive(Debug, thiserror::Error)]
-enum Failure {
+pub(crate) enum Failure {
     #[error("{0}")]
     Input(String),
     #[error(transparent)]
@@ -381,8 +389,9 @@ fn dispatch(command: Command) -> Result<(), Failure> {
             let _claim = rundir::claim(&out, force).map_err(|e| Failure::Input(e.to_string()))?;
             paper::paper(&configs.baseline, &active, &configs.grid(), &pairs, &configs.overrides, jobs, &out)?;
         }
-        Command::Robustness { configs, mount, out, force } => {
+        Command::Robustness { configs, map, mount, out, force } => {
             configs.check()?;
+            let map = robustness::Map::from_study(&map).map_err(|e| Failure::Input(e.to_string()))?;
             let jobs = configs.jobs()?;
             let stiff =
                 Configuration { label: "stiff ring".into(), file: configs.baseline.clone(), overrides: Vec::new() };
@@ -405,12 +414,13 @@ fn dispatch(command: Command) -> Result<(), Failure> {
             };
             let active = configs.active_configurations()?;
             let _claim = rundir::claim(&out, force).map_err(|e| Failure::Input(e.to_string()))?;
-            println!("running {} configurations at {} points …", 1 + mounts.len() + active.len(), robustness::POINTS);
-            let study = robustness::study(&stiff, &mounts, &active, &configs.overrides, &out, jobs);
+            println!("running {} configurations at {} points …", 1 + mounts.len() + active.len(), map.points());
+            let study = robustness::study(&map, &stiff, &mounts, &active, &configs.overrides, &out, jobs);
             study.print();
             plant::record::write_json(&out.join("robustness.json"), &study).map_err(anyhow::Error::from)?;
             println!("-> {}", out.join("robustness.json").display());
         }
+        Command::Study(args) => study_cmd::dispatch(args)?,
         Command::Replay { log, plant, in_process, controller: binary, overrides } => {
             check_log(&log)?;
             // The log's scenario and the overrides are input: refused before anything runs.

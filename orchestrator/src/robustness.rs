@@ -1,5 +1,5 @@
-//! `rubsim robustness`: the robustness map of the reference rig, F_u ∈ {10, 20, 30, 40} N ×
-//! μ ∈ {0.2, 0.3, 0.5}, for every configuration (stiff ring, soft mount, controllers), each
+//! `rubsim robustness`: the robustness map of the reference rig, F_u × μ as the study file
+//! `studies/robustness-map.toml` gives them ({10, 20, 30, 40} N × {0.2, 0.3, 0.5}), for every configuration (stiff ring, soft mount, controllers), each
 //! judged at every point by the paper's criteria against the stiff ring at that point, with its
 //! reductions against every passive configuration beside (docs/metrics.md "Robustness map").
 
@@ -10,15 +10,66 @@ use plant::scenario::{Mode, Scenario};
 use serde::Serialize;
 
 use crate::criteria::{Criteria, Reductions, Verdict, PAPER};
+use crate::study::StudyError;
 use crate::{parallel, run};
 
-/// Unbalance forces of the map [N].
-pub const FORCES: [f64; 4] = [10.0, 20.0, 30.0, 40.0];
-/// Friction coefficients of the map [-].
-pub const FRICTIONS: [f64; 3] = [0.2, 0.3, 0.5];
+/// The points of the map: every unbalance force with every friction coefficient.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Map {
+    /// Unbalance forces F_u [N].
+    pub forces: Vec<f64>,
+    /// Friction coefficients μ [-].
+    pub frictions: Vec<f64>,
+}
 
-/// Points of the map.
-pub const POINTS: usize = FORCES.len() * FRICTIONS.len();
+impl Map {
+    /// The map of a study file: its two conditions, `unbalance.force` and `contact.mu`, each a
+    /// list of numbers (the map's one home is `studies/robustness-map.toml`).
+    pub fn from_study(path: &Path) -> Result<Self, StudyError> {
+        let (spec, _) = crate::study::spec::read(path)?;
+        let invalid = |key: String, value: String, rule: &str| StudyError::Invalid { key, value, rule: rule.into() };
+        let mut forces = None;
+        let mut frictions = None;
+        for (i, v) in spec.vary.iter().enumerate().filter(|(_, v)| v.condition) {
+            let numbers: Option<Vec<f64>> = v
+                .values
+                .as_ref()
+                .and_then(|values| values.iter().map(|x| x.as_float().or(x.as_integer().map(|i| i as f64))).collect());
+            let slot = match v.key.as_str() {
+                "unbalance.force" => &mut forces,
+                "contact.mu" => &mut frictions,
+                other => {
+                    return Err(invalid(
+                        format!("vary[{i}].key"),
+                        format!("{other:?}"),
+                        "the robustness map's conditions are unbalance.force and contact.mu",
+                    ))
+                }
+            };
+            *slot = Some(numbers.ok_or_else(|| {
+                invalid(format!("vary[{i}].values"), v.key.clone(), "the map's conditions are lists of numbers")
+            })?);
+        }
+        match (forces, frictions) {
+            (Some(forces), Some(frictions)) => Ok(Self { forces, frictions }),
+            _ => Err(invalid(
+                "vary".into(),
+                path.display().to_string(),
+                "the map needs the conditions unbalance.force and contact.mu",
+            )),
+        }
+    }
+
+    /// Points of the map.
+    pub fn points(&self) -> usize {
+        self.forces.len() * self.frictions.len()
+    }
+
+    /// (F_u, μ) of point `p`, μ-major then F_u.
+    fn point(&self, p: usize) -> (f64, f64) {
+        (self.forces[p % self.forces.len()], self.frictions[p / self.forces.len()])
+    }
+}
 
 /// One configuration: a scenario file with its own `--set` arguments.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -67,26 +118,26 @@ pub struct MapRuns {
     pub outcomes: Vec<Result<Finished, String>>,
 }
 
-/// (F_u, μ) of point `p`.
-fn point(p: usize) -> (f64, f64) {
-    (FORCES[p % FORCES.len()], FRICTIONS[p / FORCES.len()])
-}
-
 /// Runs every configuration at every point into `dir_of(configuration)/F…-mu…/` on `jobs`
 /// threads, in process, all in one pool.
-pub fn run_map(configurations: &[(Configuration, PathBuf)], overrides: &[String], jobs: usize) -> Vec<MapRuns> {
+pub fn run_map(
+    map: &Map,
+    configurations: &[(Configuration, PathBuf)],
+    overrides: &[String],
+    jobs: usize,
+) -> Vec<MapRuns> {
     let runs: Vec<(usize, usize, PathBuf)> = configurations
         .iter()
         .enumerate()
         .flat_map(|(c, (_, dir))| {
-            (0..POINTS).map(move |p| {
-                let (f, mu) = point(p);
+            (0..map.points()).map(move |p| {
+                let (f, mu) = map.point(p);
                 (c, p, dir.join(format!("F{f}-mu{mu}")))
             })
         })
         .collect();
     let mut outcomes = parallel::map(jobs, &runs, |(c, p, dir)| {
-        let (f, mu) = point(*p);
+        let (f, mu) = map.point(*p);
         let mut o = overrides.to_vec();
         o.push(format!("unbalance.force={f:?}"));
         o.push(format!("contact.mu={mu:?}"));
@@ -107,8 +158,8 @@ pub fn run_map(configurations: &[(Configuration, PathBuf)], overrides: &[String]
         .iter()
         .map(|(configuration, _)| MapRuns {
             configuration: configuration.clone(),
-            dirs: dirs.by_ref().take(POINTS).collect(),
-            outcomes: outcomes.by_ref().take(POINTS).collect(),
+            dirs: dirs.by_ref().take(map.points()).collect(),
+            outcomes: outcomes.by_ref().take(map.points()).collect(),
         })
         .collect()
 }
@@ -185,7 +236,7 @@ pub struct Robustness {
 
 /// The map's tables from the runs of each configuration, the stiff ring first: verdicts against
 /// it, reductions against every passive configuration.
-pub fn assemble(maps: &[&MapRuns]) -> Robustness {
+pub fn assemble(map_points: &Map, maps: &[&MapRuns]) -> Robustness {
     let stiff = maps[0];
     let mode = |m: &MapRuns| m.outcomes.iter().find_map(|o| o.as_ref().ok().map(|f| f.mode));
     let passive: Vec<usize> = (0..maps.len()).filter(|&c| mode(maps[c]) == Some(Mode::Passive)).collect();
@@ -194,9 +245,9 @@ pub fn assemble(maps: &[&MapRuns]) -> Robustness {
         .enumerate()
         .map(|(c, map)| {
             let verdicts = map.verdicts(stiff);
-            let points: Vec<PointResult> = (0..POINTS)
+            let points: Vec<PointResult> = (0..map_points.points())
                 .map(|p| {
-                    let (unbalance_n, mu) = point(p);
+                    let (unbalance_n, mu) = map_points.point(p);
                     let own = map.outcomes[p].as_ref().ok();
                     let reductions = passive
                         .iter()
@@ -225,7 +276,12 @@ pub fn assemble(maps: &[&MapRuns]) -> Robustness {
             }
         })
         .collect();
-    Robustness { criteria: PAPER, forces: FORCES.to_vec(), frictions: FRICTIONS.to_vec(), configurations }
+    Robustness {
+        criteria: PAPER,
+        forces: map_points.forces.clone(),
+        frictions: map_points.frictions.clone(),
+        configurations,
+    }
 }
 
 fn ratio(w: &plant::metrics::Whirl) -> String {
@@ -280,7 +336,7 @@ impl Robustness {
             .configurations
             .iter()
             .skip(1)
-            .map(|c| format!("{} {}/{POINTS}", c.configuration.label, c.passed))
+            .map(|c| format!("{} {}/{}", c.configuration.label, c.passed, c.points.len()))
             .collect();
         println!(
             "\npoints passed (paper's criteria against {} at each point): {}",
@@ -319,6 +375,7 @@ pub struct MapStudy {
 /// configuration, all in one pool, into `out/stiff-ring`, `out/soft-mount/k…-c…` and
 /// `out/LABEL`; keeps the strongest mount.
 pub fn study(
+    map: &Map,
     stiff: &Configuration,
     mounts: &[(f64, f64)],
     active: &[Configuration],
@@ -336,7 +393,7 @@ pub fn study(
         all.push((configuration, out.join("soft-mount").join(format!("k{k:e}-c{c:e}"))));
     }
     all.extend(active.iter().map(|a| (a.clone(), out.join(a.slug()))));
-    let maps = run_map(&all, overrides, jobs);
+    let maps = run_map(map, &all, overrides, jobs);
     let (stiff_map, rest) = maps.split_first().expect("the stiff ring is always run");
     let (mount_maps, active_maps) = rest.split_at(mounts.len());
     let scores: Vec<MountScore> = mounts
@@ -356,7 +413,7 @@ pub fn study(
     let mut chosen: Vec<&MapRuns> = vec![stiff_map];
     chosen.extend(mount_maps.get(best_mount));
     chosen.extend(active_maps.iter());
-    MapStudy { mounts: scores, best_mount, map: assemble(&chosen) }
+    MapStudy { mounts: scores, best_mount, map: assemble(map, &chosen) }
 }
 
 impl MapStudy {
@@ -367,8 +424,12 @@ impl MapStudy {
             for (i, m) in self.mounts.iter().enumerate() {
                 let mark = if i == self.best_mount { "  ◀ strongest" } else { "" };
                 println!(
-                    "  k {:>8.0e} N/m  c {:>6.0e} N s/m  {:>2}/{POINTS}  {:.4}{mark}",
-                    m.stiffness, m.damping, m.passed, m.mean_combined_reduction
+                    "  k {:>8.0e} N/m  c {:>6.0e} N s/m  {:>2}/{}  {:.4}{mark}",
+                    m.stiffness,
+                    m.damping,
+                    m.passed,
+                    self.map.forces.len() * self.map.frictions.len(),
+                    m.mean_combined_reduction
                 );
             }
         }

@@ -1,0 +1,320 @@
+//! Running a study: the points of this shard in a bounded pool, each in `points/NNNN/` with its
+//! `point.json` (what it is) and, once finished, `outcome.json` (how it ended). A restart keeps
+//! every finished point whose description is unchanged and reruns what was cut off.
+
+use std::fs::{File, OpenOptions};
+use std::os::unix::fs::OpenOptionsExt;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use controller::ControllerConfig;
+use plant::metrics::RunMetrics;
+use plant::scenario::Scenario;
+use serde::{Deserialize, Serialize};
+
+use super::progress::{Progress, Reporting};
+use super::table::{Record, Status, StudyResults, Table};
+use super::{describe, Plan, StudyError};
+use crate::parallel;
+
+/// One run of a point: scenario, its controller (none for a passive ring), the scenario file and
+/// the run directory; the metrics or why it failed.
+pub type Runner = dyn Fn(&Scenario, Option<ControllerConfig>, &Path, &Path) -> anyhow::Result<RunMetrics> + Sync;
+
+/// The I-th of N slices of a study: the points p with p mod N = I.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// I, from 0.
+    pub index: usize,
+    /// N ≥ 1.
+    pub count: usize,
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+impl Shard {
+    /// `I/N` with 0 ≤ I < N.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let rule = || format!("--shard {text}: give I/N, the I-th of N slices, 0 ≤ I < N");
+        let (i, n) = text.split_once('/').ok_or_else(rule)?;
+        let (index, count) = (i.trim().parse().map_err(|_| rule())?, n.trim().parse().map_err(|_| rule())?);
+        Self::new(index, count).ok_or_else(rule)
+    }
+
+    fn new(index: usize, count: usize) -> Option<Self> {
+        (count >= 1 && index < count).then_some(Self { index, count })
+    }
+
+    /// The shard an array job gives: Slurm's `SLURM_ARRAY_TASK_ID` − `SLURM_ARRAY_TASK_MIN` (0 if
+    /// unset) of `SLURM_ARRAY_TASK_COUNT`, or Kubernetes' `JOB_COMPLETION_INDEX` of `count`
+    /// (an indexed Job's `completions`). None outside an array job.
+    pub fn from_env(get: impl Fn(&str) -> Option<String>, count: Option<usize>) -> Result<Option<Self>, String> {
+        let number = |name: &str| -> Result<Option<usize>, String> {
+            get(name)
+                .map(|v| v.trim().parse().map_err(|_| format!("{name} = {v:?}: must be a whole number ≥ 0")))
+                .transpose()
+        };
+        if let Some(id) = number("SLURM_ARRAY_TASK_ID")? {
+            let total = number("SLURM_ARRAY_TASK_COUNT")?
+                .ok_or("SLURM_ARRAY_TASK_ID is set without SLURM_ARRAY_TASK_COUNT: run the study as a job array")?;
+            let min = number("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+            let index = id
+                .checked_sub(min)
+                .ok_or(format!("SLURM_ARRAY_TASK_ID = {id} is below SLURM_ARRAY_TASK_MIN = {min}"))?;
+            return Self::new(index, total)
+                .map(Some)
+                .ok_or(format!("SLURM_ARRAY_TASK_ID − MIN = {index} of SLURM_ARRAY_TASK_COUNT = {total}: the array must be contiguous (--array=0-{})", total.max(1) - 1));
+        }
+        if let Some(index) = number("JOB_COMPLETION_INDEX")? {
+            let count = count.ok_or("JOB_COMPLETION_INDEX is set: give --shards N, the indexed Job's completions")?;
+            return Self::new(index, count)
+                .map(Some)
+                .ok_or(format!("JOB_COMPLETION_INDEX = {index}: must be below --shards {count}"));
+        }
+        Ok(None)
+    }
+
+    /// Whether point `p` is this shard's.
+    pub fn owns(&self, p: usize) -> bool {
+        p % self.count == self.index
+    }
+}
+
+/// How a study runs.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Runs at once.
+    pub jobs: usize,
+    /// The slice to run (none: all).
+    pub shard: Option<Shard>,
+    /// Replace an earlier, different study in the output directory.
+    pub force: bool,
+    /// Progress on standard error.
+    pub reporting: Reporting,
+}
+
+/// Wall times of one execution.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Timing {
+    /// Runs at once.
+    pub jobs: usize,
+    /// Points run now (not kept from before).
+    pub points_run: usize,
+    /// Wall time of the execution [s].
+    pub wall_s: f64,
+    /// Sum of the wall times of the runs made now [s].
+    pub runs_wall_s: f64,
+}
+
+/// `plan.json`: which study (and shard) a directory holds, written before the first run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct Identity {
+    name: String,
+    fingerprint: String,
+    shard: Option<Shard>,
+}
+
+/// `points/NNNN/point.json`: what the point is, to know it again on a restart.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct PointFile {
+    index: usize,
+    base: String,
+    scenario: PathBuf,
+    overrides: Vec<String>,
+}
+
+fn io(path: &Path) -> impl Fn(std::io::Error) -> StudyError + '_ {
+    move |e| StudyError::Io { path: path.display().to_string(), message: e.to_string() }
+}
+
+/// Locks the study directory for this process (the lock is released when the file closes).
+fn lock(out: &Path) -> Result<File, StudyError> {
+    let dir = || out.display().to_string();
+    if out.exists() && !out.is_dir() {
+        return Err(StudyError::OutDir { dir: dir(), message: "is not a directory".into() });
+    }
+    std::fs::create_dir_all(out).map_err(io(out))?;
+    let path = out.join(crate::rundir::LOCK_FILE);
+    let file = OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .custom_flags(libc::O_NOFOLLOW)
+        .open(&path)
+        .map_err(io(&path))?;
+    file.try_lock().map_err(|_| StudyError::OutDir { dir: dir(), message: "in use by another study run".into() })?;
+    Ok(file)
+}
+
+/// Removes a path without following a link out of the study directory.
+fn remove(path: &Path) -> Result<(), StudyError> {
+    match path.symlink_metadata() {
+        Err(_) => Ok(()),
+        Ok(m) if m.is_dir() => std::fs::remove_dir_all(path).map_err(io(path)),
+        Ok(_) => std::fs::remove_file(path).map_err(io(path)),
+    }
+}
+
+/// Makes `out` this study's: new, the same study resumed, or (with `force`) emptied.
+fn claim(out: &Path, identity: &Identity, force: bool) -> Result<(), StudyError> {
+    let plan = out.join("plan.json");
+    let earlier: Option<Identity> = std::fs::read_to_string(&plan).ok().and_then(|t| serde_json::from_str(&t).ok());
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(out)
+        .map_err(io(out))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.file_name().is_some_and(|n| n != crate::rundir::LOCK_FILE))
+        .collect();
+    entries.sort();
+    let same = earlier.as_ref() == Some(identity);
+    if !same && !entries.is_empty() {
+        if !force {
+            let what = match &earlier {
+                Some(e) if e.fingerprint == identity.fingerprint => {
+                    format!(
+                        "holds shard {:?} of this study, not {:?}",
+                        e.shard.map(|s| s.to_string()),
+                        identity.shard.map(|s| s.to_string())
+                    )
+                }
+                Some(e) => format!("holds another study (`{}`, fingerprint {})", e.name, e.fingerprint),
+                None => "holds something that is not a study".into(),
+            };
+            return Err(StudyError::OutDir {
+                dir: out.display().to_string(),
+                message: format!("{what}; give --force to replace it"),
+            });
+        }
+        for entry in &entries {
+            remove(entry)?;
+        }
+    }
+    plant::record::write_json(&plan, identity).map_err(io(&plan))
+}
+
+/// The record of a point finished earlier, if its description is this one's.
+fn finished(dir: &Path, expected: &PointFile) -> Option<Record> {
+    let read = |name: &str| std::fs::read_to_string(dir.join(name)).ok();
+    let point: PointFile = serde_json::from_str(&read("point.json")?).ok()?;
+    let record: Record = serde_json::from_str(&read("outcome.json")?).ok()?;
+    (point == *expected && record.index == expected.index).then_some(record)
+}
+
+/// Runs one point into `dir` and records how it ended.
+fn run_point(plan: &Plan, p: usize, dir: &Path, relative: PathBuf, runner: &Runner) -> Result<Record, StudyError> {
+    let point = &plan.points[p];
+    let file = &plan.scenarios[point.base];
+    let started = Instant::now();
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| -> anyhow::Result<RunMetrics> {
+        let s = crate::setup::load(file, &point.overrides)?;
+        let controller = crate::setup::controller_config(&s)?;
+        runner(&s, controller, file, dir)
+    }))
+    .unwrap_or_else(|panic| {
+        let message =
+            panic.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| panic.downcast_ref::<String>().cloned());
+        Err(anyhow::anyhow!("the run panicked: {}", message.unwrap_or_default()))
+    });
+    let (status, error, metrics) = match outcome {
+        Ok(m) => (Status::Complete, None, Some(m)),
+        Err(e) => (Status::Failed, Some(format!("{e:#}")), None),
+    };
+    let record = Record {
+        index: p,
+        status,
+        error,
+        wall_s: started.elapsed().as_secs_f64(),
+        travel: plan.travel[p],
+        dir: relative,
+        metrics,
+    };
+    let path = dir.join("outcome.json");
+    plant::record::write_json(&path, &record).map_err(io(&path))?;
+    Ok(record)
+}
+
+/// Runs the study's points of `options.shard` into `out` (keeping those finished before), then
+/// writes `study.csv` and `study.json`; returns the results and their table.
+pub fn execute(
+    plan: &Plan,
+    out: &Path,
+    options: &Options,
+    runner: &Runner,
+) -> Result<(StudyResults, Table), StudyError> {
+    let _lock = lock(out)?;
+    let identity =
+        Identity { name: plan.spec.study.name.clone(), fingerprint: plan.fingerprint.clone(), shard: options.shard };
+    claim(out, &identity, options.force)?;
+    let copy = out.join("study.toml");
+    plant::record::write_file(&copy, plan.text.as_bytes()).map_err(io(&copy))?;
+    let started = Instant::now();
+    let owned: Vec<usize> = (0..plan.points.len()).filter(|&p| options.shard.is_none_or(|s| s.owns(p))).collect();
+    let relative = |p: usize| PathBuf::from("points").join(format!("{p:04}"));
+    let describe_point = |p: usize| {
+        let point = &plan.points[p];
+        PointFile {
+            index: p,
+            base: plan.spec.bases[point.base].label.clone(),
+            scenario: plan.scenarios[point.base].clone(),
+            overrides: point.overrides.clone(),
+        }
+    };
+    let mut records: Vec<Option<Record>> =
+        owned.iter().map(|&p| finished(&out.join(relative(p)), &describe_point(p))).collect();
+    let todo: Vec<usize> = owned.iter().zip(&records).filter(|(_, r)| r.is_none()).map(|(&p, _)| p).collect();
+    let kept = owned.len() - todo.len();
+    let cut_off = todo.iter().filter(|&&p| out.join(relative(p)).exists()).count();
+    let progress = Progress::new(options.reporting, &plan.spec.study.name, todo.len(), kept, cut_off);
+    let results = parallel::map(options.jobs, &todo, |&p| -> Result<Record, StudyError> {
+        let dir = out.join(relative(p));
+        remove(&dir)?;
+        std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+        let path = dir.join("point.json");
+        plant::record::write_json(&path, &describe_point(p)).map_err(io(&path))?;
+        let record = run_point(plan, p, &dir, relative(p), runner);
+        progress.tick(record.as_ref().map_or(true, |r| r.status == Status::Failed), || {
+            format!(
+                "point {p} ({}{})",
+                plan.spec.bases[plan.points[p].base].label,
+                describe(&plan.spec, &plan.points[p])
+            )
+        });
+        record
+    });
+    progress.finish();
+    let mut runs_wall_s = 0.0;
+    for (p, result) in todo.iter().zip(results) {
+        let record = result?;
+        runs_wall_s += record.wall_s;
+        let slot = owned.iter().position(|q| q == p).expect("todo ⊂ owned");
+        records[slot] = Some(record);
+    }
+    let records: Vec<Record> = records.into_iter().flatten().collect();
+    let timing =
+        Timing { jobs: options.jobs, points_run: todo.len(), wall_s: started.elapsed().as_secs_f64(), runs_wall_s };
+    let results = StudyResults {
+        name: plan.spec.study.name.clone(),
+        fingerprint: plan.fingerprint.clone(),
+        spec_text: plan.text.clone(),
+        points: plan.points.len(),
+        shard: options.shard,
+        timing: Some(timing),
+        records,
+    };
+    let table = write_results(out, &results)?;
+    Ok((results, table))
+}
+
+/// Writes `study.json` and `study.csv` of `results` into `out`; returns the table.
+pub fn write_results(out: &Path, results: &StudyResults) -> Result<Table, StudyError> {
+    let table = Table::build(&results.spec()?, &results.records)?;
+    let json = out.join("study.json");
+    plant::record::write_json(&json, results).map_err(io(&json))?;
+    let csv = out.join("study.csv");
+    plant::record::write_file(&csv, table.csv().as_bytes()).map_err(io(&csv))?;
+    Ok(table)
+}

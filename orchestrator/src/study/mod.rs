@@ -1,0 +1,130 @@
+//! `rubsim study`: controller design by simulation (docs/studies.md). A study file names base
+//! scenarios, the parameters to vary and what to judge; every point is checked before the first
+//! run, run in a bounded pool (or one shard of it), kept in its own run directory, and gathered
+//! into one table, the designs ranked and their Pareto front.
+
+pub mod execute;
+mod points;
+mod progress;
+pub mod spec;
+mod table;
+
+use std::path::{Path, PathBuf};
+
+pub use execute::{execute, Options, Runner, Shard, Timing};
+pub use points::{expand, literal, Point};
+pub use progress::Reporting;
+pub use spec::{Aggregate, Base, Criterion, Figures, Goal, Heatmap, Kind, Objective, Spacing, Spec, Vary};
+pub use table::{merge, Cell, Design, Record, Status, StudyResults, Table};
+
+/// Why a study cannot run or be read; every case names the file, key, point or value.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    /// A file cannot be read or written.
+    #[error("{path}: {message}")]
+    Io {
+        /// The file.
+        path: String,
+        /// What the file system said.
+        message: String,
+    },
+    /// The study file is not valid TOML, or a key is unknown or of the wrong type.
+    #[error("study `{path}`: `{key}`: {message}")]
+    Spec {
+        /// The study file.
+        path: String,
+        /// Dotted key, or `(syntax)`.
+        key: String,
+        /// The parser's message.
+        message: String,
+    },
+    /// A value of the study file breaks a rule.
+    #[error("study: `{key}` = {value}: {rule}")]
+    Invalid {
+        /// Dotted key in the study file.
+        key: String,
+        /// The value as text.
+        value: String,
+        /// The rule it breaks.
+        rule: String,
+    },
+    /// A point's scenario is refused.
+    #[error("point {index} (base `{base}`{values}): {message}")]
+    Point {
+        /// The point's index.
+        index: usize,
+        /// Its base's label.
+        base: String,
+        /// Its varied values, `, key=value` each.
+        values: String,
+        /// The scenario's error.
+        message: String,
+    },
+    /// The output directory holds something else, or is in use.
+    #[error("--out {dir}: {message}")]
+    OutDir {
+        /// The directory.
+        dir: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// Shards that do not form one study.
+    #[error("merge: {0}")]
+    Merge(String),
+}
+
+/// A study ready to run: the file, its points, and each point's allowed ring travel.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// The study file as read.
+    pub spec: Spec,
+    /// Its text (kept in the outputs: a merge and `--best` re-expand it).
+    pub text: String,
+    /// The scenario file of each base, resolved against the study file's directory.
+    pub scenarios: Vec<PathBuf>,
+    /// Every point.
+    pub points: Vec<Point>,
+    /// The ring's travel per axis at each point (`actuator.stroke`) [m].
+    pub travel: Vec<f64>,
+    /// CRC-32 of the study file and every base scenario's text: the study's identity.
+    pub fingerprint: String,
+}
+
+/// The `, key=value` list of a point's values.
+pub fn describe(spec: &Spec, point: &Point) -> String {
+    point.values.iter().map(|(v, x)| format!(", {}={}", spec.vary[*v].key, literal(x))).collect()
+}
+
+impl Plan {
+    /// Reads a study file and checks everything before any run: its structure, criteria,
+    /// objectives and figures, and every point's scenario with its overrides.
+    pub fn load(path: &Path) -> Result<Self, StudyError> {
+        let (spec, text) = spec::read(path)?;
+        let points = expand(&spec)?;
+        table::check(&spec)?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let scenarios: Vec<PathBuf> = spec.bases.iter().map(|b| dir.join(&b.scenario)).collect();
+        let mut hasher = crc32fast::Hasher::new();
+        hasher.update(text.as_bytes());
+        for (b, file) in scenarios.iter().enumerate() {
+            let scenario = std::fs::read(file).map_err(|e| StudyError::Invalid {
+                key: format!("base[{b}].scenario"),
+                value: file.display().to_string(),
+                rule: format!("must be a readable scenario file ({e})"),
+            })?;
+            hasher.update(&scenario);
+        }
+        let mut travel = Vec::with_capacity(points.len());
+        for p in &points {
+            let s = crate::setup::load(&scenarios[p.base], &p.overrides).map_err(|e| StudyError::Point {
+                index: p.index,
+                base: spec.bases[p.base].label.clone(),
+                values: describe(&spec, p),
+                message: e.to_string(),
+            })?;
+            travel.push(s.actuator.stroke);
+        }
+        let fingerprint = format!("{:08x}", hasher.finalize());
+        Ok(Self { spec, text, scenarios, points, travel, fingerprint })
+    }
+}

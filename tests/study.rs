@@ -1,0 +1,276 @@
+//! End-to-end tests of `rubsim study` on a shortened scenario: a 2×2 study's table against its
+//! runs' summaries, a killed study resumed without redoing a finished point, Slurm array shards
+//! merged into the unsharded table byte for byte, and bad input refused before any run.
+
+#[path = "support.rs"]
+#[allow(dead_code)]
+mod support;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use support::{rubsim, stderr, temp_dir, watchdog};
+
+/// Rubsim's scenarios, absolute.
+fn scenario(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios").join(name).display().to_string()
+}
+
+/// A 2×2 study of the paper's law (F_u × f_perm) with the stiff ring at each F_u as the baseline:
+/// 2 + 4 points of 1.3 s each; `extra` is appended to the file.
+fn write_study(dir: &Path, extra: &str) -> PathBuf {
+    let text = format!(
+        r#"[study]
+name = "two-by-two"
+set = ["timing.t_end=1.3", "metrics.steady_window=0.2"]
+
+[[base]]
+label = "stiff ring"
+scenario = "{passive}"
+
+[[base]]
+label = "paper's law"
+scenario = "{active}"
+
+[[vary]]
+key = "unbalance.force"
+values = [20.0, 30.0]
+condition = true
+
+[[vary]]
+key = "controller.f_perm"
+values = [8.0, 12.0]
+bases = ["paper's law"]
+
+[[criterion]]
+name = "paper"
+kind = "paper"
+against = "stiff ring"
+
+[[criterion]]
+name = "travel"
+kind = "bound"
+metric = "ring.ring_peak_axis_m"
+max = 1e-3
+
+[[objective]]
+metric = "contact.peak_force_n"
+goal = "min"
+
+[[objective]]
+metric = "deflection.shaft_steady_max_m.value"
+goal = "min"
+
+[[figures.heatmap]]
+x = "unbalance.force"
+y = "controller.f_perm"
+metric = "contact.peak_force_n"
+{extra}"#,
+        passive = scenario("passive-500rpm.toml"),
+        active = scenario("active-500rpm.toml"),
+    );
+    let path = dir.join("study.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// `rubsim study` with `args` and environment `env`, under a watchdog.
+fn study(args: &[&str], env: &[(&str, &str)]) -> std::process::Output {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_rubsim"));
+    command.arg("study").args(args).stdout(Stdio::piped()).stderr(Stdio::piped());
+    for (k, v) in env {
+        command.env(k, v);
+    }
+    for k in ["SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_COUNT", "SLURM_ARRAY_TASK_MIN", "JOB_COMPLETION_INDEX"] {
+        if !env.iter().any(|(e, _)| *e == k) {
+            command.env_remove(k);
+        }
+    }
+    watchdog(command.spawn().unwrap(), Duration::from_secs(120))
+}
+
+fn ok(o: &std::process::Output) {
+    assert!(o.status.success(), "exit {:?}: {}", o.status.code(), stderr(o));
+}
+
+/// The value of `key` in a summary.json, as written.
+fn summary_number(dir: &Path, key: &[&str]) -> f64 {
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    key.iter().fold(&v, |v, k| &v[*k]).as_f64().unwrap()
+}
+
+#[test]
+fn a_two_by_two_study_gives_its_table() {
+    let dir = temp_dir("study", "table");
+    let spec = write_study(&dir, "");
+    let out = dir.join("out");
+    let o = study(&[spec.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "2", "--quiet"], &[]);
+    ok(&o);
+    let csv = std::fs::read_to_string(out.join("study.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv.lines().map(|l| l.split(',').collect()).collect();
+    let header = &rows[0];
+    let column = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no column {name}"));
+    assert_eq!(rows.len(), 1 + 2 + 4, "{csv}");
+    let (base, force, f_perm) = (column("base"), column("unbalance.force"), column("controller.f_perm"));
+    let described: Vec<(&str, &str, &str)> = rows[1..].iter().map(|r| (r[base], r[force], r[f_perm])).collect();
+    assert_eq!(
+        described,
+        [
+            ("stiff ring", "20", ""),
+            ("stiff ring", "30", ""),
+            ("paper's law", "20", "8"),
+            ("paper's law", "20", "12"),
+            ("paper's law", "30", "8"),
+            ("paper's law", "30", "12"),
+        ]
+    );
+    // Every metric cell is its run's summary, and the paper's reductions are recomputed from the
+    // two summaries at the same F_u.
+    let peak = column("contact.peak_force_n");
+    let reduction = column("paper.force_reduction");
+    for (p, row) in rows[1..].iter().enumerate() {
+        let point = out.join(format!("points/{p:04}"));
+        let own = summary_number(&point, &["contact", "peak_force_n"]);
+        assert_eq!(row[peak].parse::<f64>().unwrap().to_bits(), own.to_bits(), "point {p}");
+        assert_eq!(row[column("status")], "complete");
+        if p >= 2 {
+            let baseline =
+                summary_number(&out.join(format!("points/{:04}", (p - 2) / 2)), &["contact", "peak_force_n"]);
+            let expected = 1.0 - own / baseline;
+            assert!((row[reduction].parse::<f64>().unwrap() - expected).abs() <= 1e-15, "point {p}");
+            assert!(["true", "false"].contains(&row[column("paper")]));
+        } else {
+            assert_eq!(row[column("paper")], "", "the baseline is not judged against itself");
+        }
+    }
+    for file in ["study.json", "pareto.svg", "heatmap-0-contact-peak-force-n.svg"] {
+        assert!(out.join(file).is_file(), "{file}");
+    }
+    let best = study(&[out.to_str().unwrap(), "--best"], &[]);
+    ok(&best);
+    let text = String::from_utf8_lossy(&best.stdout);
+    assert!(text.contains("1. ") && text.contains("Pareto front of contact.peak_force_n"), "{text}");
+}
+
+#[test]
+fn a_killed_study_resumes_without_redoing_a_finished_point() {
+    let dir = temp_dir("study", "resume");
+    let spec = write_study(&dir, "");
+    let out = dir.join("out");
+    let args = [spec.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "1", "--quiet"];
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rubsim"))
+        .arg("study")
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let first = out.join("points/0000/outcome.json");
+    let start = Instant::now();
+    while !first.exists() {
+        assert!(start.elapsed() < Duration::from_secs(60), "the first point never finished");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let finished: Vec<(usize, Vec<u8>)> = (0..6)
+        .filter_map(|p| std::fs::read(out.join(format!("points/{p:04}/outcome.json"))).ok().map(|b| (p, b)))
+        .collect();
+    assert!(finished.len() < 6, "the kill came after the last point; the test needs a cut-off one");
+    let o = study(&args[..args.len() - 1], &[]);
+    ok(&o);
+    let kept = format!("resuming, {} finished points kept", finished.len());
+    assert!(stderr(&o).contains(&kept), "{}", stderr(&o));
+    for (p, bytes) in &finished {
+        assert_eq!(
+            &std::fs::read(out.join(format!("points/{p:04}/outcome.json"))).unwrap(),
+            bytes,
+            "point {p} was redone"
+        );
+    }
+    // The resumed table is a fresh run's.
+    let fresh = dir.join("fresh");
+    ok(&study(&[spec.to_str().unwrap(), "--out", fresh.to_str().unwrap(), "--quiet"], &[]));
+    assert_eq!(std::fs::read(out.join("study.csv")).unwrap(), std::fs::read(fresh.join("study.csv")).unwrap());
+    // A restart of a finished study reruns nothing.
+    let again = study(&args[..args.len() - 1], &[]);
+    ok(&again);
+    assert!(
+        stderr(&again).contains("resuming, 6 finished points kept, 0 cut off and rerun, 0 to run"),
+        "{}",
+        stderr(&again)
+    );
+}
+
+#[test]
+fn slurm_array_shards_merge_into_the_unsharded_table() {
+    let dir = temp_dir("study", "shards");
+    let spec = write_study(&dir, "");
+    let whole = dir.join("whole");
+    ok(&study(&[spec.to_str().unwrap(), "--out", whole.to_str().unwrap(), "--quiet"], &[]));
+    // A job array `--array=1-2`: task ids 1 and 2, minimum 1.
+    let mut shards = Vec::new();
+    for id in ["1", "2"] {
+        let shard = dir.join(format!("shard-{id}"));
+        let env = [("SLURM_ARRAY_TASK_ID", id), ("SLURM_ARRAY_TASK_COUNT", "2"), ("SLURM_ARRAY_TASK_MIN", "1")];
+        ok(&study(&[spec.to_str().unwrap(), "--out", shard.to_str().unwrap(), "--quiet"], &env));
+        let csv = std::fs::read_to_string(shard.join("study.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 1 + 3, "each shard runs half the points: {csv}");
+        shards.push(shard);
+    }
+    let merged = dir.join("merged");
+    let mut args: Vec<&str> = vec!["merge"];
+    args.extend(shards.iter().map(|s| s.to_str().unwrap()));
+    args.extend(["--out", merged.to_str().unwrap()]);
+    ok(&study(&args, &[]));
+    assert_eq!(std::fs::read(merged.join("study.csv")).unwrap(), std::fs::read(whole.join("study.csv")).unwrap());
+    // One shard alone, or a shard of another study, is refused.
+    let o = study(&["merge", shards[0].to_str().unwrap(), "--out", dir.join("half").to_str().unwrap()], &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("shard 1/2 is missing"), "{}", stderr(&o));
+    let other_dir = dir.join("other");
+    std::fs::create_dir_all(&other_dir).unwrap();
+    let other = write_study(&other_dir, "# another study\n");
+    let foreign = dir.join("foreign");
+    let env = [("JOB_COMPLETION_INDEX", "1")];
+    ok(&study(&[other.to_str().unwrap(), "--out", foreign.to_str().unwrap(), "--shards", "2", "--quiet"], &env));
+    let o = study(
+        &[
+            "merge",
+            shards[0].to_str().unwrap(),
+            foreign.to_str().unwrap(),
+            "--out",
+            dir.join("mixed").to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("is of another study"), "{}", stderr(&o));
+}
+
+#[test]
+fn bad_input_is_refused_before_any_run() {
+    let dir = temp_dir("study", "refused");
+    let out = dir.join("out");
+    let cases: [(&str, &str); 5] = [
+        // A value the controller refuses: the first point with it is named.
+        ("[[vary]]\nkey = \"controller.approach_alpha\"\nvalues = [3000.0, -1.0]\nbases = [\"paper's law\"]\n", "point 3 (base `paper's law`, unbalance.force=20.0, controller.f_perm=8.0, controller.approach_alpha=-1.0): `controller.approach_alpha` = -1"),
+        ("[[vary]]\nkey = \"controller.alfa\"\nvalues = [1.0]\nbases = [\"paper's law\"]\n", "unknown field `alfa`"),
+        ("[[vary]]\nkye = \"ring.clearance\"\n", "`vary[2].kye`: unknown field `kye`"),
+        ("[[criterion]]\nname = \"x\"\nkind = \"bound\"\nmetric = \"contact.peak_force\"\nmax = 1.0\n", "`criterion[2].metric` = \"contact.peak_force\""),
+        ("[sample]\nmethod = \"latin-hypercube\"\ncount = 0\nseed = 1\n", "`sample.count` = 0"),
+    ];
+    for (extra, message) in cases {
+        let spec = write_study(&dir, extra);
+        let o = study(&[spec.to_str().unwrap(), "--out", out.to_str().unwrap()], &[]);
+        assert_eq!(o.status.code(), Some(2), "{extra}: {}", stderr(&o));
+        assert!(stderr(&o).contains(message), "{extra}: {}", stderr(&o));
+        assert!(!out.exists(), "{extra}: nothing may run or be written");
+    }
+    let o =
+        rubsim(&["study", "--shard", "2/2", dir.join("study.toml").to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("0 ≤ I < N"), "{}", stderr(&o));
+}
