@@ -274,3 +274,46 @@ fn bad_input_is_refused_before_any_run() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("0 ≤ I < N"), "{}", stderr(&o));
 }
+
+/// The same points as co-simulations (plant and controller over iceoryx2, each run on its own
+/// service prefix) give the in-process table bit for bit.
+#[test]
+fn cosim_points_give_the_in_process_table() {
+    let dir = temp_dir("study", "cosim");
+    let spec = write_study(&dir, "");
+    let text = std::fs::read_to_string(&spec).unwrap().replace("values = [8.0, 12.0]", "values = [12.0]");
+    std::fs::write(&spec, text.replace("values = [20.0, 30.0]", "values = [30.0]")).unwrap();
+    let (inside, apart) = (dir.join("in-process"), dir.join("cosim"));
+    ok(&study(&[spec.to_str().unwrap(), "--out", inside.to_str().unwrap(), "--quiet"], &[]));
+    ok(&study(&[spec.to_str().unwrap(), "--out", apart.to_str().unwrap(), "--quiet", "--cosim", "--jobs", "1"], &[]));
+    let summary = std::fs::read_to_string(apart.join("points/0001/summary.json")).unwrap();
+    assert!(summary.contains("\"transport\": \"two-process"), "{summary}");
+    assert_eq!(std::fs::read(inside.join("study.csv")).unwrap(), std::fs::read(apart.join("study.csv")).unwrap());
+}
+
+/// A point whose run fails (a contact solver allowed one iteration) is recorded with its error;
+/// the others run, and the study ends normally (exit 0: a failed point is a result).
+#[test]
+fn a_failed_point_is_recorded_and_the_study_goes_on() {
+    let dir = temp_dir("study", "failed");
+    let spec = write_study(
+        &dir,
+        "[[vary]]\nkey = \"solver.max_iterations\"\nvalues = [10000, 1]\nbases = [\"paper's law\"]\n",
+    );
+    let text = std::fs::read_to_string(&spec).unwrap().replace("values = [8.0, 12.0]", "values = [12.0]");
+    std::fs::write(&spec, text.replace("values = [20.0, 30.0]", "values = [30.0]")).unwrap();
+    let out = dir.join("out");
+    let o = study(&[spec.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"], &[]);
+    ok(&o);
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("3 points recorded (1 failed)"),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    let csv = std::fs::read_to_string(out.join("study.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().collect();
+    assert!(rows[1].contains(",complete,,") && rows[2].contains(",complete,,"), "{csv}");
+    assert!(rows[3].contains(",failed,\"contact solver did not converge at t = "), "{}", rows[3]);
+    // A failed run has no metrics and no verdict, and does not pass.
+    assert!(rows[3].ends_with(",,false,2"), "{}", rows[3]);
+}
