@@ -81,6 +81,41 @@ fn ticks(lo: f64, hi: f64) -> Vec<f64> {
     (first..=last).map(|i| i as f64 * step).collect()
 }
 
+/// The opening of a figure: the SVG element, a white background and the title.
+fn begin(title: &str) -> String {
+    let mut svg = String::new();
+    let _ = writeln!(
+        svg,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{HEIGHT}" font-family="sans-serif" font-size="13">"#
+    );
+    let _ = writeln!(svg, r#"<rect width="100%" height="100%" fill="white"/>"#);
+    let _ = writeln!(
+        svg,
+        r#"<text x="{}" y="28" font-size="16" text-anchor="middle">{}</text>"#,
+        WIDTH / 2.0,
+        escape(title)
+    );
+    svg
+}
+
+/// The axis labels below and left of a plot area `pw` × `ph`.
+fn axis_labels(svg: &mut String, x_label: &str, y_label: &str, pw: f64, ph: f64) {
+    let _ = writeln!(
+        svg,
+        r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#,
+        LEFT + pw / 2.0,
+        HEIGHT - 15.0,
+        escape(x_label)
+    );
+    let _ = writeln!(
+        svg,
+        r#"<text x="20" y="{}" text-anchor="middle" transform="rotate(-90 20 {})">{}</text>"#,
+        TOP + ph / 2.0,
+        TOP + ph / 2.0,
+        escape(y_label)
+    );
+}
+
 impl Chart<'_> {
     /// Writes the chart to `path`.
     pub fn write(&self, path: &Path) -> std::io::Result<()> {
@@ -106,18 +141,7 @@ impl Chart<'_> {
         }
         let px = |x: f64| LEFT + (x - x0) / (x1 - x0).max(f64::MIN_POSITIVE) * pw;
         let py = |y: f64| TOP + ph - (y - y0) / (y1 - y0).max(f64::MIN_POSITIVE) * ph;
-        let mut svg = String::new();
-        let _ = writeln!(
-            svg,
-            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{HEIGHT}" font-family="sans-serif" font-size="13">"#
-        );
-        let _ = writeln!(svg, r#"<rect width="100%" height="100%" fill="white"/>"#);
-        let _ = writeln!(
-            svg,
-            r#"<text x="{}" y="28" font-size="16" text-anchor="middle">{}</text>"#,
-            WIDTH / 2.0,
-            escape(&self.title)
-        );
+        let mut svg = begin(&self.title);
         for t in ticks(x0, x1) {
             let x = px(t);
             let _ = writeln!(svg, r##"<line x1="{x:.1}" y1="{TOP}" x2="{x:.1}" y2="{}" stroke="#ddd"/>"##, TOP + ph);
@@ -140,20 +164,7 @@ impl Chart<'_> {
             );
         }
         let _ = writeln!(svg, r#"<rect x="{LEFT}" y="{TOP}" width="{pw}" height="{ph}" fill="none" stroke="black"/>"#);
-        let _ = writeln!(
-            svg,
-            r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#,
-            LEFT + pw / 2.0,
-            HEIGHT - 15.0,
-            self.x_label
-        );
-        let _ = writeln!(
-            svg,
-            r#"<text x="20" y="{}" text-anchor="middle" transform="rotate(-90 20 {})">{}</text>"#,
-            TOP + ph / 2.0,
-            TOP + ph / 2.0,
-            self.y_label
-        );
+        axis_labels(&mut svg, self.x_label, self.y_label, pw, ph);
         let legend_height = 18.0 * self.series.len() as f64 + 8.0;
         // About 7.5 px per character of the 13 px sans-serif font, after the 30 px swatch.
         let longest = self.series.iter().map(|s| s.label.chars().count()).max().unwrap_or(0);
@@ -246,18 +257,7 @@ impl Heatmap<'_> {
         let (lo, hi) = known().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
         let (pw, ph) = (WIDTH - LEFT - RIGHT - 60.0, HEIGHT - TOP - BOTTOM);
         let (cw, ch) = (pw / self.columns.len().max(1) as f64, ph / self.rows.len().max(1) as f64);
-        let mut svg = String::new();
-        let _ = writeln!(
-            svg,
-            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{HEIGHT}" font-family="sans-serif" font-size="13">"#
-        );
-        let _ = writeln!(svg, r#"<rect width="100%" height="100%" fill="white"/>"#);
-        let _ = writeln!(
-            svg,
-            r#"<text x="{}" y="28" font-size="16" text-anchor="middle">{}</text>"#,
-            WIDTH / 2.0,
-            escape(&self.title)
-        );
+        let mut svg = begin(&self.title);
         for (r, row) in self.values.iter().enumerate() {
             let y = TOP + ph - (r + 1) as f64 * ch;
             for (c, value) in row.iter().enumerate() {
@@ -296,20 +296,7 @@ impl Heatmap<'_> {
             let y = TOP + ph - (r as f64 + 0.5) * ch + 4.0;
             let _ = writeln!(svg, r#"<text x="{}" y="{y:.1}" text-anchor="end">{}</text>"#, LEFT - 6.0, escape(label));
         }
-        let _ = writeln!(
-            svg,
-            r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#,
-            LEFT + pw / 2.0,
-            HEIGHT - 15.0,
-            escape(self.x_label)
-        );
-        let _ = writeln!(
-            svg,
-            r#"<text x="20" y="{}" text-anchor="middle" transform="rotate(-90 20 {})">{}</text>"#,
-            TOP + ph / 2.0,
-            TOP + ph / 2.0,
-            escape(self.y_label)
-        );
+        axis_labels(&mut svg, self.x_label, self.y_label, pw, ph);
         // The colour scale, low at the bottom.
         let sx = LEFT + pw + 20.0;
         for i in 0..20 {

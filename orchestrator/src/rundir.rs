@@ -59,10 +59,10 @@ impl RunDir {
     }
 }
 
-/// Claims `dir` for a run: creates it if missing, locks it, and if it holds an earlier run either
-/// refuses (`force` false) or empties it (`force` true), removing links rather than what they
-/// point to.
-pub fn claim(dir: &Path, force: bool) -> Result<RunDir, RunDirError> {
+/// Locks `dir` for this process, creating it if missing, and writes the process id into the lock
+/// file; a directory another process holds is refused and names it. The lock ends when the
+/// returned file is closed.
+pub fn lock(dir: &Path) -> Result<File, RunDirError> {
     let name = || dir.display().to_string();
     let unusable = |e: std::io::Error| RunDirError::Unusable { dir: name(), message: e.to_string() };
     if dir.exists() && !dir.is_dir() {
@@ -86,25 +86,47 @@ pub fn claim(dir: &Path, force: bool) -> Result<RunDir, RunDirError> {
             holder: if holder.is_empty() { "?".into() } else { holder.into() },
         });
     }
-    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map_err(unusable)?
+    lock.set_len(0).and_then(|_| lock.rewind()).map_err(unusable)?;
+    writeln!(lock, "{}", std::process::id()).map_err(unusable)?;
+    Ok(lock)
+}
+
+/// Removes `path`, a link itself rather than what it points to.
+pub fn remove(path: &Path) -> std::io::Result<()> {
+    match path.symlink_metadata() {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(e),
+        Ok(m) if m.is_dir() => std::fs::remove_dir_all(path),
+        Ok(_) => std::fs::remove_file(path),
+    }
+}
+
+/// The entries of `dir` but its lock file, sorted.
+pub fn entries(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.file_name().is_some_and(|n| n != LOCK_FILE))
         .collect();
     entries.sort();
+    Ok(entries)
+}
+
+/// Claims `dir` for a run: creates it if missing, locks it, and if it holds an earlier run either
+/// refuses (`force` false) or empties it (`force` true), removing links rather than what they
+/// point to.
+pub fn claim(dir: &Path, force: bool) -> Result<RunDir, RunDirError> {
+    let name = || dir.display().to_string();
+    let unusable = |e: std::io::Error| RunDirError::Unusable { dir: name(), message: e.to_string() };
+    let lock = lock(dir)?;
+    let entries = entries(dir).map_err(unusable)?;
     if let Some(first) = entries.first() {
         if !force {
             let entry = first.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned());
             return Err(RunDirError::NotEmpty { dir: name(), entry });
         }
         for entry in &entries {
-            // symlink_metadata: a link is removed itself, never followed.
-            let is_dir = entry.symlink_metadata().is_ok_and(|m| m.is_dir());
-            let removed = if is_dir { std::fs::remove_dir_all(entry) } else { std::fs::remove_file(entry) };
-            removed.map_err(unusable)?;
+            remove(entry).map_err(unusable)?;
         }
     }
-    lock.set_len(0).and_then(|_| lock.rewind()).map_err(unusable)?;
-    writeln!(lock, "{}", std::process::id()).map_err(unusable)?;
     Ok(RunDir { path: dir.to_path_buf(), _lock: lock })
 }

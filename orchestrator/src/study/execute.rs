@@ -2,8 +2,6 @@
 //! `point.json` (what it is) and, once finished, `outcome.json` (how it ended). A restart keeps
 //! every finished point whose description is unchanged and reruns what was cut off.
 
-use std::fs::{File, OpenOptions};
-use std::os::unix::fs::OpenOptionsExt;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -13,7 +11,8 @@ use plant::scenario::Scenario;
 use serde::{Deserialize, Serialize};
 
 use super::progress::{Progress, Reporting};
-use super::table::{Record, Status, StudyResults, Table};
+use super::results::StudyResults;
+use super::table::{Record, Status, Table};
 use super::{describe, Plan, StudyError};
 use crate::parallel;
 
@@ -131,45 +130,16 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> StudyError + '_ {
     move |e| StudyError::Io { path: path.display().to_string(), message: e.to_string() }
 }
 
-/// Locks the study directory for this process (the lock is released when the file closes).
-fn lock(out: &Path) -> Result<File, StudyError> {
-    let dir = || out.display().to_string();
-    if out.exists() && !out.is_dir() {
-        return Err(StudyError::OutDir { dir: dir(), message: "is not a directory".into() });
-    }
-    std::fs::create_dir_all(out).map_err(io(out))?;
-    let path = out.join(crate::rundir::LOCK_FILE);
-    let file = OpenOptions::new()
-        .read(true)
-        .write(true)
-        .create(true)
-        .truncate(false)
-        .custom_flags(libc::O_NOFOLLOW)
-        .open(&path)
-        .map_err(io(&path))?;
-    file.try_lock().map_err(|_| StudyError::OutDir { dir: dir(), message: "in use by another study run".into() })?;
-    Ok(file)
-}
-
 /// Removes a path without following a link out of the study directory.
 fn remove(path: &Path) -> Result<(), StudyError> {
-    match path.symlink_metadata() {
-        Err(_) => Ok(()),
-        Ok(m) if m.is_dir() => std::fs::remove_dir_all(path).map_err(io(path)),
-        Ok(_) => std::fs::remove_file(path).map_err(io(path)),
-    }
+    crate::rundir::remove(path).map_err(io(path))
 }
 
 /// Makes `out` this study's: new, the same study resumed, or (with `force`) emptied.
 fn claim(out: &Path, identity: &Identity, force: bool) -> Result<(), StudyError> {
     let plan = out.join("plan.json");
     let earlier: Option<Identity> = std::fs::read_to_string(&plan).ok().and_then(|t| serde_json::from_str(&t).ok());
-    let mut entries: Vec<PathBuf> = std::fs::read_dir(out)
-        .map_err(io(out))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.file_name().is_some_and(|n| n != crate::rundir::LOCK_FILE))
-        .collect();
-    entries.sort();
+    let entries = crate::rundir::entries(out).map_err(io(out))?;
     let same = earlier.as_ref() == Some(identity);
     if !same && !entries.is_empty() {
         if !force {
@@ -245,7 +215,7 @@ pub fn execute(
     options: &Options,
     runner: &Runner,
 ) -> Result<(StudyResults, Table), StudyError> {
-    let _lock = lock(out)?;
+    let _lock = crate::rundir::lock(out)?;
     let identity =
         Identity { name: plan.spec.study.name.clone(), fingerprint: plan.fingerprint.clone(), shard: options.shard };
     claim(out, &identity, options.force)?;

@@ -4,8 +4,10 @@
 //! into one table, the designs ranked and their Pareto front.
 
 pub mod execute;
+mod judge;
 mod points;
 mod progress;
+mod results;
 pub mod spec;
 mod table;
 
@@ -14,8 +16,9 @@ use std::path::{Path, PathBuf};
 pub use execute::{execute, Options, Runner, Shard, Timing};
 pub use points::{expand, literal, Point};
 pub use progress::Reporting;
+pub use results::{merge, StudyResults};
 pub use spec::{Aggregate, Base, Criterion, Figures, Goal, Heatmap, Kind, Objective, Spacing, Spec, Vary};
-pub use table::{merge, Cell, Design, Record, Status, StudyResults, Table};
+pub use table::{Cell, Design, Record, Status, Table};
 
 /// Why a study cannot run or be read; every case names the file, key, point or value.
 #[derive(Debug, thiserror::Error)]
@@ -68,6 +71,9 @@ pub enum StudyError {
         /// What is wrong.
         message: String,
     },
+    /// The output directory cannot be locked: not a directory, unusable, or another run's.
+    #[error(transparent)]
+    Locked(#[from] crate::rundir::RunDirError),
     /// Shards that do not form one study.
     #[error("merge: {0}")]
     Merge(String),
@@ -101,7 +107,7 @@ impl Plan {
     pub fn load(path: &Path) -> Result<Self, StudyError> {
         let (spec, text) = spec::read(path)?;
         let points = expand(&spec)?;
-        table::check(&spec)?;
+        judge::check(&spec)?;
         let dir = path.parent().unwrap_or(Path::new("."));
         let scenarios: Vec<PathBuf> = spec.bases.iter().map(|b| dir.join(&b.scenario)).collect();
         let mut hasher = crc32fast::Hasher::new();

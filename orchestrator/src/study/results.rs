@@ -1,0 +1,106 @@
+//! `study.json`, the results of one run of a study (or of one shard), and the merge of shards
+//! into the results of the whole study.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::execute::{Shard, Timing};
+use super::spec::Spec;
+use super::table::Record;
+use super::StudyError;
+
+/// `study.json`: the study's identity and text, its shard, timing and every record.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct StudyResults {
+    /// The study's name.
+    pub name: String,
+    /// CRC-32 of the study file and its base scenarios.
+    pub fingerprint: String,
+    /// The study file's text.
+    pub spec_text: String,
+    /// Points in the whole study.
+    pub points: usize,
+    /// The slice this run covered (none: all of it).
+    pub shard: Option<Shard>,
+    /// Wall times of this run (none for a merge).
+    pub timing: Option<Timing>,
+    /// The recorded points, in point order.
+    pub records: Vec<Record>,
+}
+
+impl StudyResults {
+    /// Reads `DIR/study.json`.
+    pub fn read(dir: &Path) -> Result<Self, StudyError> {
+        let path = dir.join("study.json");
+        let io = |message: String| StudyError::Io { path: path.display().to_string(), message };
+        let text = std::fs::read_to_string(&path).map_err(|e| io(e.to_string()))?;
+        serde_json::from_str(&text).map_err(|e| io(format!("not a rubsim study.json: {e}")))
+    }
+
+    /// The study file of these results.
+    pub fn spec(&self) -> Result<Spec, StudyError> {
+        toml::from_str(&self.spec_text).map_err(|e| StudyError::Spec {
+            path: "study.json".into(),
+            key: "spec_text".into(),
+            message: e.message().to_string(),
+        })
+    }
+}
+
+/// Joins the shards' results into the study's: refuses shards of different studies, of different
+/// shard counts, a shard twice or one missing. Record directories become relative to `out`'s
+/// parent-free form: they keep the shard directory they were run in.
+pub fn merge(dirs: &[PathBuf]) -> Result<StudyResults, StudyError> {
+    let mut parts = Vec::new();
+    for dir in dirs {
+        let mut r = StudyResults::read(dir)?;
+        for record in &mut r.records {
+            record.dir = dir.join(&record.dir);
+        }
+        parts.push((dir, r));
+    }
+    let Some((first_dir, first)) = parts.first() else {
+        return Err(StudyError::Merge("give the shards' directories".into()));
+    };
+    let count = first.shard.map_or(1, |s| s.count);
+    let mut seen = vec![None; count];
+    for (dir, r) in &parts {
+        if r.fingerprint != first.fingerprint {
+            return Err(StudyError::Merge(format!(
+                "{} is of another study (fingerprint {}, `{}`) than {} ({}, `{}`)",
+                dir.display(),
+                r.fingerprint,
+                r.name,
+                first_dir.display(),
+                first.fingerprint,
+                first.name
+            )));
+        }
+        let shard = r.shard.unwrap_or(Shard { index: 0, count: 1 });
+        if shard.count != count {
+            return Err(StudyError::Merge(format!(
+                "{} is shard {shard} of a split into {}, not {count}",
+                dir.display(),
+                shard.count
+            )));
+        }
+        if let Some(other) = seen[shard.index].replace(dir) {
+            return Err(StudyError::Merge(format!("{} and {} are both shard {shard}", other.display(), dir.display())));
+        }
+    }
+    if let Some(missing) = seen.iter().position(Option::is_none) {
+        return Err(StudyError::Merge(format!("shard {missing}/{count} is missing")));
+    }
+    let mut records: Vec<Record> = parts.iter().flat_map(|(_, r)| r.records.iter().cloned()).collect();
+    records.sort_by_key(|r| r.index);
+    Ok(StudyResults {
+        name: first.name.clone(),
+        fingerprint: first.fingerprint.clone(),
+        spec_text: first.spec_text.clone(),
+        points: first.points,
+        shard: None,
+        timing: None,
+        records,
+    })
+}
