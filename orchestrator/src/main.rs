@@ -263,6 +263,10 @@ enum Command {
         #[arg(long, default_value_t = 3500.0, requires = "plot", allow_negative_numbers = true)]
         max_rpm: f64,
     },
+    /// Print the shared-memory payloads' layouts (sizes, field offsets, iceoryx2 type names) and
+    /// the protocol version as JSON, for a peer in another language to check its own against.
+    #[command(hide = true)]
+    ProtocolLayouts,
 }
 
 /// A file that must be a program this user may run.
@@ -499,6 +503,10 @@ fn dispatch(command: Command) -> Result<(), Failure> {
                     println!("-> {}", path.display());
                 }
             }
+        }
+        Command::ProtocolLayouts => {
+            let json = serde_json::to_string_pretty(&protocol::layout::all()).context("the layouts serialise")?;
+            println!("{json}");
         }
     }
     Ok(())

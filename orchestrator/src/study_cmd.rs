@@ -40,7 +40,7 @@ pub struct StudyArgs {
     #[arg(long, value_parser = Shard::parse)]
     shard: Option<Shard>,
     /// The number of slices of an indexed Kubernetes Job (its `completions`).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "shard")]
     shards: Option<usize>,
     /// Print the best designs and the Pareto front of a finished study (TARGET is its directory).
     #[arg(long)]
@@ -70,15 +70,19 @@ enum StudyCommand {
     },
 }
 
-fn input(e: impl std::fmt::Display) -> Failure {
-    Failure::Input(e.to_string())
+/// A study error with its exit code: 1 if an output could not be written, else 2 (bad input).
+fn input(e: study::StudyError) -> Failure {
+    match e {
+        study::StudyError::Write { .. } => Failure::Run(e.into()),
+        e => Failure::Input(e.to_string()),
+    }
 }
 
 /// Runs `rubsim study`.
 pub fn dispatch(args: StudyArgs) -> Result<(), Failure> {
     if let Some(StudyCommand::Merge { dirs, out, force }) = args.command {
         let merged = study::merge(&dirs).map_err(input)?;
-        let _claim = rubsim_orchestrator::rundir::claim(&out, force).map_err(input)?;
+        let _claim = rubsim_orchestrator::rundir::claim(&out, force).map_err(|e| Failure::Input(e.to_string()))?;
         let table = study::execute::write_results(&out, &merged).map_err(input)?;
         figures(&table, &out)?;
         println!(
@@ -190,6 +194,20 @@ fn show(x: Option<f64>) -> String {
 /// front of two metrics.
 fn print_best(table: &Table, top: usize, pareto: Option<&(String, String)>) -> Result<(), Failure> {
     let spec = &table.spec;
+    let (a, b) = match pareto {
+        Some((a, b)) => (a.clone(), b.clone()),
+        None if spec.objectives.len() >= 2 => (spec.objectives[0].metric.clone(), spec.objectives[1].metric.clone()),
+        None => (String::new(), String::new()),
+    };
+    for m in [&a, &b].into_iter().filter(|m| !m.is_empty()) {
+        if !table.designs.iter().enumerate().any(|(d, _)| {
+            let (goal, over) = table.sense(m);
+            table.aggregate(d, m, over, goal).is_some()
+        }) {
+            return Err(Failure::Input(format!("--pareto: `{m}` is no number of this study's table")));
+        }
+    }
+    let front = (!a.is_empty()).then_some((a, b));
     let objectives: Vec<String> = spec
         .objectives
         .iter()
@@ -249,19 +267,7 @@ fn print_best(table: &Table, top: usize, pareto: Option<&(String, String)>) -> R
             println!("  {} | {margin}", line(d));
         }
     }
-    let (a, b) = match pareto {
-        Some((a, b)) => (a.clone(), b.clone()),
-        None if spec.objectives.len() >= 2 => (spec.objectives[0].metric.clone(), spec.objectives[1].metric.clone()),
-        None => return Ok(()),
-    };
-    for m in [&a, &b] {
-        if !table.designs.iter().enumerate().any(|(d, _)| {
-            let (goal, over) = table.sense(m);
-            table.aggregate(d, m, over, goal).is_some()
-        }) {
-            return Err(Failure::Input(format!("--pareto: `{m}` is no number of this study's table")));
-        }
-    }
+    let Some((a, b)) = front else { return Ok(()) };
     println!("Pareto front of {a} and {b}:");
     for d in table.pareto(&a, &b) {
         let (ga, oa) = table.sense(&a);
@@ -291,17 +297,29 @@ fn figures(table: &Table, out: &Path) -> Result<(), Failure> {
         table.aggregate(d, m, over, goal)
     };
     let point = |d: usize| Some((value(d, PEAK_FORCE)?, 1e3 * value(d, DEFLECTION)?));
+    let front: Vec<(f64, f64)> = table.pareto(PEAK_FORCE, DEFLECTION).into_iter().filter_map(point).collect();
+    // The frame: three times the front's extent, so that a baseline far off (the stiff ring, an
+    // order of magnitude out) does not squash the designs; what lies beyond is named in the legend.
+    let limit = |pick: fn(&(f64, f64)) -> f64| front.iter().map(pick).fold(0.0, f64::max) * 3.0;
+    let (x_max, y_max) =
+        if front.is_empty() { (f64::INFINITY, f64::INFINITY) } else { (limit(|p| p.0), limit(|p| p.1)) };
     let mut series: Vec<Series> = spec
         .bases
         .iter()
         .enumerate()
         .map(|(b, base)| {
-            let points =
+            let all: Vec<(f64, f64)> =
                 (0..table.designs.len()).filter(|&d| table.designs[d].base == base.label).filter_map(point).collect();
-            Series::line(base.label.clone(), PALETTE[b % PALETTE.len()], points).styled(Style::Dots)
+            let (inside, outside): (Vec<_>, Vec<_>) = all.into_iter().partition(|&(x, y)| x <= x_max && y <= y_max);
+            let mut label = base.label.clone();
+            if !outside.is_empty() {
+                let shown: Vec<String> = outside.iter().take(2).map(|(x, y)| format!("{x:.0} N, {y:.2} mm")).collect();
+                let more = if outside.len() > 2 { format!(" and {} more", outside.len() - 2) } else { String::new() };
+                label = format!("{label} (off the frame: {}{more})", shown.join("; "));
+            }
+            Series::line(label, PALETTE[b % PALETTE.len()], inside).styled(Style::Dots)
         })
         .collect();
-    let front: Vec<(f64, f64)> = table.pareto(PEAK_FORCE, DEFLECTION).into_iter().filter_map(point).collect();
     series.push(Series::line("Pareto front", "black", front).styled(Style::Dashed));
     let chart = Chart {
         title: format!(

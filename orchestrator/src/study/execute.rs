@@ -74,7 +74,12 @@ impl Shard {
                 .map(Some)
                 .ok_or(format!("JOB_COMPLETION_INDEX = {index}: must be below --shards {count}"));
         }
-        Ok(None)
+        match count {
+            Some(n) => {
+                Err(format!("--shards {n}: JOB_COMPLETION_INDEX is not set (outside an indexed Job, give --shard I/N)"))
+            }
+            None => Ok(None),
+        }
     }
 
     /// Whether point `p` is this shard's.
@@ -127,7 +132,7 @@ struct PointFile {
 }
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> StudyError + '_ {
-    move |e| StudyError::Io { path: path.display().to_string(), message: e.to_string() }
+    move |e| StudyError::Write { path: path.display().to_string(), message: e.to_string() }
 }
 
 /// Removes a path without following a link out of the study directory.
@@ -135,30 +140,30 @@ fn remove(path: &Path) -> Result<(), StudyError> {
     crate::rundir::remove(path).map_err(io(path))
 }
 
-/// Makes `out` this study's: new, the same study resumed, or (with `force`) emptied.
+/// Makes `out` this study's: new, the same study resumed, or (with `force`) emptied and begun
+/// afresh.
 fn claim(out: &Path, identity: &Identity, force: bool) -> Result<(), StudyError> {
     let plan = out.join("plan.json");
     let earlier: Option<Identity> = std::fs::read_to_string(&plan).ok().and_then(|t| serde_json::from_str(&t).ok());
     let entries = crate::rundir::entries(out).map_err(io(out))?;
     let same = earlier.as_ref() == Some(identity);
-    if !same && !entries.is_empty() {
-        if !force {
-            let what = match &earlier {
-                Some(e) if e.fingerprint == identity.fingerprint => {
-                    format!(
-                        "holds shard {:?} of this study, not {:?}",
-                        e.shard.map(|s| s.to_string()),
-                        identity.shard.map(|s| s.to_string())
-                    )
-                }
-                Some(e) => format!("holds another study (`{}`, fingerprint {})", e.name, e.fingerprint),
-                None => "holds something that is not a study".into(),
-            };
-            return Err(StudyError::OutDir {
-                dir: out.display().to_string(),
-                message: format!("{what}; give --force to replace it"),
-            });
-        }
+    if !same && !entries.is_empty() && !force {
+        let what = match &earlier {
+            Some(e) if e.fingerprint == identity.fingerprint => format!(
+                "holds shard {:?} of this study, not {:?}",
+                e.shard.map(|s| s.to_string()),
+                identity.shard.map(|s| s.to_string())
+            ),
+            Some(e) => format!("holds another study (`{}`, fingerprint {})", e.name, e.fingerprint),
+            None => "holds something that is not a study".into(),
+        };
+        return Err(StudyError::OutDir {
+            dir: out.display().to_string(),
+            message: format!("{what}; give --force to replace it"),
+        });
+    }
+    // `force` starts afresh, this study's own finished points included.
+    if force {
         for entry in &entries {
             remove(entry)?;
         }

@@ -23,10 +23,18 @@ pub use table::{Cell, Design, Record, Status, Table};
 /// Why a study cannot run or be read; every case names the file, key, point or value.
 #[derive(Debug, thiserror::Error)]
 pub enum StudyError {
-    /// A file cannot be read or written.
+    /// An input (the study file, a shard's study.json) cannot be read: bad input.
     #[error("{path}: {message}")]
     Io {
         /// The file.
+        path: String,
+        /// What the file system said.
+        message: String,
+    },
+    /// A study's output cannot be written (a run failure, not bad input).
+    #[error("cannot write {path}: {message}")]
+    Write {
+        /// The file or directory.
         path: String,
         /// What the file system said.
         message: String,
@@ -109,16 +117,22 @@ impl Plan {
         let points = expand(&spec)?;
         judge::check(&spec)?;
         let dir = path.parent().unwrap_or(Path::new("."));
-        let scenarios: Vec<PathBuf> = spec.bases.iter().map(|b| dir.join(&b.scenario)).collect();
         let mut hasher = crc32fast::Hasher::new();
+        // A rebuilt rubsim of another version does not resume into results of this one.
+        hasher.update(env!("CARGO_PKG_VERSION").as_bytes());
         hasher.update(text.as_bytes());
-        for (b, file) in scenarios.iter().enumerate() {
-            let scenario = std::fs::read(file).map_err(|e| StudyError::Invalid {
+        let mut scenarios = Vec::new();
+        for (b, base) in spec.bases.iter().enumerate() {
+            let file = dir.join(&base.scenario);
+            let unreadable = |e: std::io::Error| StudyError::Invalid {
                 key: format!("base[{b}].scenario"),
                 value: file.display().to_string(),
                 rule: format!("must be a readable scenario file ({e})"),
-            })?;
-            hasher.update(&scenario);
+            };
+            // Canonical: the same study resumes whichever spelling of its path is given.
+            let file = file.canonicalize().map_err(unreadable)?;
+            hasher.update(&std::fs::read(&file).map_err(unreadable)?);
+            scenarios.push(file);
         }
         let mut travel = Vec::with_capacity(points.len());
         for p in &points {
