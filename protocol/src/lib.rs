@@ -7,6 +7,8 @@
 
 #[cfg(feature = "ipc")]
 pub mod ipc;
+#[cfg(feature = "ipc")]
+pub mod layout;
 pub mod sync_log;
 
 #[cfg(feature = "ipc")]
