@@ -121,11 +121,11 @@ PAYLOADS = (SensorFrame, ActuatorCommand, Hello)
 _KINDS = {ctypes.c_uint64: "u64", ctypes.c_double: "f64"}
 
 
-def layouts() -> dict:
+def layouts(payloads=PAYLOADS) -> dict:
     """The protocol version and each payload's layout, in the shape ``rubsim protocol-layouts``
     prints: name, type name, size, alignment, and each field's name, offset, size and type."""
     types = []
-    for t in PAYLOADS:
+    for t in payloads:
         fields = [
             {
                 "name": name,

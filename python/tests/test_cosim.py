@@ -1,0 +1,159 @@
+"""The Python controllers against the plant end to end: `rubsim run --controller` with the
+two-phase example reproduces the Rust controller's run (metrics, then sync.log and
+timeseries.csv bit for bit: the arithmetic is the Rust one in the same order), in every wait
+mode; replay of the Rust run's log against it finds no divergence (and finds a changed
+parameter); the PD positioner reproduces rubsim-ring-positioner; a controller that prints every
+period does not stall; no service is left in shared memory."""
+
+import math
+import time
+
+import iceoryx2 as iox2
+
+from conftest import (
+    PD_RING_POSITIONER,
+    SHORT_PERIODS,
+    TWO_PHASE,
+    binary,
+    faulty_controller,
+    rubsim,
+    run_active,
+    summary,
+    verified_records,
+)
+
+#: Summary keys that differ between any two runs: wall-clock figures and the service prefix.
+VOLATILE = {"performance", "transport"}
+
+
+def leaves(value, path=""):
+    """Every leaf of a JSON value with its dotted path."""
+    if isinstance(value, dict):
+        for k, v in value.items():
+            yield from leaves(v, f"{path}.{k}" if path else k)
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            yield from leaves(v, f"{path}.{i}")
+    else:
+        yield path, value
+
+
+def metric_differences(a: dict, b: dict, rel: float = 1e-9) -> list[str]:
+    """Summary leaves that differ: numbers by more than ``rel`` relative, others at all."""
+    la = dict(leaves({k: v for k, v in a.items() if k not in VOLATILE}))
+    lb = dict(leaves({k: v for k, v in b.items() if k not in VOLATILE}))
+    out = [f"{k}: only in one summary" for k in sorted(set(la) ^ set(lb))]
+    for k in sorted(set(la) & set(lb)):
+        x, y = la[k], lb[k]
+        numbers = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (x, y))
+        if numbers and not math.isclose(x, y, rel_tol=rel, abs_tol=0.0):
+            out.append(f"{k}: {x!r} against {y!r}")
+        elif not numbers and x != y:
+            out.append(f"{k}: {x!r} against {y!r}")
+    return out
+
+
+def same_files(a, b, names=("sync.log", "timeseries.csv")) -> list[str]:
+    return [n for n in names if (a / n).read_bytes() != (b / n).read_bytes()]
+
+
+def test_the_python_two_phase_controller_reproduces_the_rust_one(rust_run, tmp_path):
+    out = tmp_path / "python"
+    o = run_active(out, controller=TWO_PHASE)
+    assert o.returncode == 0, o.stderr
+    rust, python = summary(rust_run), summary(out)
+    assert python["status"] == "ok" and python["transport"].startswith("two-process rubsim-")
+    # The metrics first (within 1e-9 relative), then the records bit for bit.
+    assert metric_differences(rust, python) == []
+    assert same_files(rust_run, out) == []
+    assert verified_records(out) == SHORT_PERIODS
+    assert (out / "controller.log").read_text() == ""
+
+
+def test_every_wait_mode_gives_the_same_run(rust_run, tmp_path):
+    for wait in ("spin", "block"):  # hybrid is the default, above
+        out = tmp_path / wait
+        o = run_active(out, "--wait", wait, controller=TWO_PHASE)
+        assert o.returncode == 0, f"{wait}: {o.stderr}"
+        assert same_files(rust_run, out) == [], wait
+
+
+def test_a_changed_parameter_changes_the_run(rust_run, tmp_path):
+    """The comparison above can fail: f_perm 10 → 10.5 N gives another run."""
+    out = tmp_path / "changed"
+    o = run_active(out, "--set", "controller.f_perm=10.5", controller=TWO_PHASE)
+    assert o.returncode == 0, o.stderr
+    assert same_files(rust_run, out) == ["sync.log", "timeseries.csv"]
+    assert any(d.startswith("contact.") for d in metric_differences(summary(rust_run), summary(out)))
+
+
+def test_replay_of_the_rust_log_against_the_python_controller_agrees(rust_run):
+    log = rust_run / "sync.log"
+    same = rubsim("replay", log, "--controller", TWO_PHASE)
+    assert same.returncode == 0, same.stderr
+    assert f"no divergence in {SHORT_PERIODS} records" in same.stdout
+    changed = rubsim("replay", log, "--controller", TWO_PHASE, "--set", "controller.f_perm=10.5")
+    assert changed.returncode == 1, changed.stderr
+    assert "first divergence at k = " in changed.stderr and "field `current_" in changed.stderr
+
+
+def test_the_pd_ring_positioner_reproduces_rubsim_ring_positioner(tmp_path):
+    rust, python = tmp_path / "rust", tmp_path / "python"
+    o = run_active(rust, controller=binary("rubsim-ring-positioner"))
+    assert o.returncode == 0, o.stderr
+    o = run_active(python, controller=PD_RING_POSITIONER)
+    assert o.returncode == 0, o.stderr
+    assert same_files(rust, python) == []
+    csv = (python / "timeseries.csv").read_text().splitlines()
+    phase = csv[0].split(",").index("phase")
+    command_x = csv[0].split(",").index("command_x_a")
+    assert all(row.split(",")[phase] == "0" for row in csv[1:])
+    assert any(row.split(",")[command_x] not in ("0", "-0") for row in csv[1:])
+
+
+def test_a_controller_that_prints_every_period_does_not_stall(rust_run, tmp_path):
+    chatty = faulty_controller(
+        tmp_path,
+        "chatty.py",
+        """
+        command = super().step(frame)
+        print(f"k = {frame.k}: i = ({command.current_x!r}, {command.current_y!r})")
+        print(f"k = {frame.k}: r_r = ({frame.rotor_x!r}, {frame.rotor_y!r}), r_a = ({frame.ring_x!r}, {frame.ring_y!r})",
+              file=sys.stderr)
+        return command
+        """,
+    )
+    out = tmp_path / "run"
+    started = time.monotonic()
+    o = run_active(out, controller=chatty)
+    print(f"a chatty controller: {time.monotonic() - started:.2f} s")
+    assert o.returncode == 0, o.stderr
+    log = (out / "controller.log").read_text().splitlines()
+    assert len(log) == SHORT_PERIODS and log[-1].startswith(f"k = {SHORT_PERIODS - 1}: r_r = ")
+    assert (out / "controller.log").stat().st_size > 64 * 1024, "more than a pipe's buffer"
+    assert same_files(rust_run, out) == []
+
+
+def services_under(prefix: str) -> list[str]:
+    iox2.set_log_level_from_env_or(iox2.LogLevel.Error)
+    names = [d.name().to_string() for d in iox2.Service.list(iox2.config.global_config(), iox2.ServiceType.Ipc)]
+    return sorted(n for n in names if n.startswith(prefix + "/"))
+
+
+def test_no_service_is_left_behind(tmp_path):
+    # The listing sees a live service (so the check below can fail).
+    prefix = f"rubsim-pytest-{time.time_ns()}"
+    node = iox2.NodeBuilder.new().create(iox2.ServiceType.Ipc)
+    service = node.service_builder(iox2.ServiceName.new(f"{prefix}/probe")).event().open_or_create()
+    assert services_under(prefix) == [f"{prefix}/probe"]
+    del service, node
+    assert services_under(prefix) == []
+    for name, controller, code in [("ok", TWO_PHASE, 0), ("raises", None, 1)]:
+        if controller is None:
+            controller = faulty_controller(tmp_path, "raises.py", "raise RuntimeError('at once')")
+        out = tmp_path / name
+        o = run_active(out, controller=controller)
+        assert o.returncode == code, o.stderr
+        run_prefix = summary(out)["transport"].removeprefix("two-process ")
+        assert run_prefix.startswith("rubsim-")
+        assert services_under(run_prefix) == [], name
