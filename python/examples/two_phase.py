@@ -18,7 +18,9 @@ from dataclasses import dataclass
 
 try:
     import rubsim
-except ImportError:  # not installed: use the package beside this directory
+except ModuleNotFoundError as e:  # not installed: use the package beside this directory
+    if e.name != "rubsim":
+        raise
     import os
 
     sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))

@@ -40,9 +40,11 @@ def load_params(path: str) -> types.SimpleNamespace:
     (``controller::process::ControllerFile``): ``periods``, and ``config`` with ``dt`` [s],
     ``clearance`` [m], ``parameters`` (the scenario's ``[controller]`` table) and ``model`` (the
     actuator model: ``ring_mass`` [kg], ``return_stiffness`` [N/m], ``guidance_friction`` [N],
-    ``air_gap`` [m], ``bias_current`` [A], ``force_constant`` [N m²/A²]). Checks what every
-    controller needs (``periods`` a whole number ≥ 0, ``config.dt`` finite and > 0) and raises
-    :class:`ParamsError` otherwise; the rest is the controller's to check."""
+    ``air_gap`` [m], ``bias_current`` [A], ``force_constant`` [N m²/A²]). Checks the file's
+    frame as the Rust controllers do (no other keys, ``periods`` a whole number ≥ 0, ``dt``
+    finite and > 0, ``clearance`` finite and ≥ 0, ``parameters`` and ``model`` tables; ``dt``
+    and ``clearance`` as floats) and raises :class:`ParamsError` otherwise; what is inside
+    ``parameters`` and ``model`` is the controller's to check."""
     try:
         with open(path, "rb") as f:
             data = tomllib.load(f)
@@ -50,16 +52,32 @@ def load_params(path: str) -> types.SimpleNamespace:
         raise ParamsError(f"cannot read {path}: {e.strerror or e}") from None
     except tomllib.TOMLDecodeError as e:
         raise ParamsError(f"{path}: {e}") from None
+    # The keys of ControllerFile and ControllerConfig and no others (deny_unknown_fields).
+    unknown = sorted(set(data) - {"periods", "config"})
+    if unknown:
+        raise ParamsError(f"{path}: unknown key `{unknown[0]}`")
     periods = data.get("periods")
     if isinstance(periods, bool) or not isinstance(periods, int) or periods < 0:
         raise ParamsError(f"{path}: `periods` = {periods!r}: must be a whole number ≥ 0")
     config = data.get("config")
     if not isinstance(config, dict):
         raise ParamsError(f"{path}: missing table `config`")
-    dt = config.get("dt")
-    if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not (math.isfinite(dt) and dt > 0):
-        raise ParamsError(f"{path}: `config.dt` = {dt!r}: must be a finite number of seconds > 0")
-    config["dt"] = float(dt)
+    unknown = sorted(set(config) - {"dt", "clearance", "parameters", "model"})
+    if unknown:
+        raise ParamsError(f"{path}: unknown key `config.{unknown[0]}`")
+    for key in ("parameters", "model"):
+        if not isinstance(config.get(key), dict):
+            raise ParamsError(f"{path}: missing table `config.{key}`")
+    for key, rule in (("dt", "a finite number of seconds > 0"), ("clearance", "a finite number of metres ≥ 0")):
+        value = config.get(key)
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or not math.isfinite(value)
+            or not (value > 0 if key == "dt" else value >= 0)
+        ):
+            raise ParamsError(f"{path}: `config.{key}` = {value!r}: must be {rule}")
+        config[key] = float(value)
     return to_namespace(data)
 
 

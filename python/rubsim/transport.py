@@ -17,10 +17,20 @@ import ctypes
 import enum
 import math
 import os
+import sys
 import time
 from typing import Callable, Optional
 
-import iceoryx2 as iox2
+try:
+    import iceoryx2 as iox2
+except ModuleNotFoundError as e:
+    if e.name != "iceoryx2":
+        raise
+    raise ModuleNotFoundError(
+        f"No module named 'iceoryx2' for {sys.executable}: install python/requirements.txt into the "
+        "interpreter that runs the controller (python/README.md, \"Which interpreter\")",
+        name="iceoryx2",
+    ) from None
 
 from .protocol import ActuatorCommand, Hello, SensorFrame
 

@@ -7,6 +7,7 @@ service prefix."""
 import os
 import re
 import signal
+import sys
 import time
 
 import pytest
@@ -183,6 +184,8 @@ BAD_PARAMS = {
     "no-periods.toml": "[config]\ndt = 1e-4\n",
     "negative-f_perm.toml": None,  # the reference file with f_perm = -1
     "unknown-key.toml": None,  # the reference file with an unknown parameter
+    "unknown-top-key.toml": None,  # … with an unknown key beside `periods`
+    "unknown-model-key.toml": None,  # … with an unknown key in the actuator model
 }
 
 
@@ -194,6 +197,10 @@ def test_bad_arguments_and_parameters_exit_2_as_the_rust_controller(tmp_path, ru
             text = good.replace("f_perm = 10.0", "f_perm = -1.0")
         elif name == "unknown-key.toml":
             text = good.replace("f_perm = 10.0", "f_perm = 10.0\nf_prem = 3.0")
+        elif name == "unknown-top-key.toml":
+            text = "extra = 1\n" + good
+        elif name == "unknown-model-key.toml":
+            text = good + "coil_inductance = 0.01\n"
         files[name] = tmp_path / name
         files[name].write_text(text)
     params = str(rust_run / "controller.toml")
@@ -210,9 +217,23 @@ def test_bad_arguments_and_parameters_exit_2_as_the_rust_controller(tmp_path, ru
         ([*base, "--params", str(files["no-periods.toml"])], "`periods`"),
         ([*base, "--params", str(files["negative-f_perm.toml"])], "`controller.f_perm` = -1.0: must be ≥ 0"),
         ([*base, "--params", str(files["unknown-key.toml"])], "`controller.f_prem`: unknown field"),
+        ([*base, "--params", str(files["unknown-top-key.toml"])], "unknown key `extra`"),
+        ([*base, "--params", str(files["unknown-model-key.toml"])], "coil_inductance"),
     ]
     for args, message in cases:
         python = watchdog(spawn(TWO_PHASE, *args), 30)
         rust = watchdog(spawn(binary("rubsim-controller"), *args), 30)
         assert python.returncode == rust.returncode == 2, (args, python.stderr, rust.stderr)
         assert message in python.stderr, (args, python.stderr)
+
+
+def test_an_interpreter_without_iceoryx2_is_named(tmp_path):
+    """The example under an interpreter that cannot see the venv's packages (python -S)."""
+    controller = tmp_path / "bare.py"
+    controller.write_text(f"#!{sys.executable} -S\nimport runpy\nrunpy.run_path({str(TWO_PHASE)!r}, run_name='__main__')\n")
+    controller.chmod(0o755)
+    out = tmp_path / "run"
+    o = run_active(out, controller=controller)
+    assert o.returncode == 1, o.stderr
+    assert "the controller process exited with code 1 after 0 periods" in o.stderr, o.stderr
+    assert f"No module named 'iceoryx2' for {sys.executable}: install python/requirements.txt" in o.stderr, o.stderr
