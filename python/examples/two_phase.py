@@ -17,14 +17,14 @@ import sys
 from dataclasses import dataclass
 
 try:
-    import rubsim
+    import rubsim  # noqa: F401 (installed?)
 except ModuleNotFoundError as e:  # not installed: use the package beside this directory
     if e.name != "rubsim":
         raise
     import os
 
     sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-    import rubsim
+    import rubsim  # noqa: F401
 
 from rubsim import ActuatorCommand, Controller, ParamsError, Phase
 

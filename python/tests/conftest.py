@@ -20,7 +20,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[2]
 PYTHON_DIR = REPO / "python"
 try:
-    import rubsim  # noqa: F401 (installed by python/run-tests)
+    import rubsim as _installed  # noqa: F401 (installed by python/run-tests)
 except ImportError:
     sys.path.insert(0, str(PYTHON_DIR))
 EXAMPLES = PYTHON_DIR / "examples"

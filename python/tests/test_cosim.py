@@ -6,7 +6,9 @@ parameter); the PD positioner reproduces rubsim-ring-positioner; a controller th
 period does not stall; no service is left in shared memory."""
 
 import math
+import sys
 import time
+from pathlib import Path
 
 import iceoryx2 as iox2
 
@@ -157,3 +159,33 @@ def test_no_service_is_left_behind(tmp_path):
         run_prefix = summary(out)["transport"].removeprefix("two-process ")
         assert run_prefix.startswith("rubsim-")
         assert services_under(run_prefix) == [], name
+
+
+def test_the_example_runs_without_the_package_installed(rust_run, tmp_path):
+    """Under an interpreter that sees iceoryx2 but no installed rubsim (python -S and a path
+    holding only iceoryx2 and flatbuffers), the example imports the package from python/."""
+    import flatbuffers
+
+    site = tmp_path / "site"
+    site.mkdir()
+    for module in (iox2, flatbuffers):
+        package = Path(module.__file__).parent
+        (site / package.name).symlink_to(package)
+    wrapper = tmp_path / "bare.py"
+    wrapper.write_text(
+        f"#!{sys.executable} -S\n"
+        "import runpy, sys\n"
+        f"sys.path.insert(0, {str(site)!r})\n"
+        "try:\n"
+        f"    runpy.run_path({str(TWO_PHASE)!r}, run_name='__main__')\n"
+        "finally:\n"
+        "    print('rubsim from', sys.modules['rubsim'].__file__, file=sys.stderr)\n"
+    )
+    wrapper.chmod(0o755)
+    out = tmp_path / "run"
+    o = run_active(out, controller=wrapper)
+    assert o.returncode == 0, o.stderr
+    log = (out / "controller.log").read_text()
+    assert log.startswith("rubsim from "), log
+    assert Path(log.removeprefix("rubsim from ").strip()).resolve() == TWO_PHASE.parent.parent / "rubsim" / "__init__.py"
+    assert same_files(rust_run, out) == []
