@@ -167,7 +167,6 @@ class ControllerEndpoint:
         self.mode = mode
         self.timeouts = timeouts
         self.peer_name = "plant"
-        self._frame = SensorFrame()
         try:
             self._open(prefix)
         except TransportError:
