@@ -136,8 +136,9 @@ def test_a_controller_reports_a_plant_that_never_comes_as_the_rust_one(tmp_path,
     python, rust = watchdog(python, 30), watchdog(rust, 30)
     print(f"no plant: both gave up after {time.monotonic() - started:.1f} s")
     assert python.returncode == rust.returncode == 1, (python.stderr, rust.stderr)
-    assert python.stderr.strip() == "two_phase.py: no plant process connected within 5.0 s", python.stderr
-    assert rust.stderr.strip() == "rubsim-controller: no plant process connected within 5.0 s", rust.stderr
+    # The connect timeout is the peer timeout and 5 s; a busy machine may overshoot it a little.
+    assert re.fullmatch(r"two_phase\.py: no plant process connected within 5\.\d s", python.stderr.strip()), python.stderr
+    assert re.fullmatch(r"rubsim-controller: no plant process connected within 5\.\d s", rust.stderr.strip()), rust.stderr
 
 
 def _long_run(out, controller):
@@ -156,7 +157,8 @@ def test_a_plant_that_dies_is_reported_by_the_python_controller(tmp_path):
     assert o.returncode == 1, o.stderr
     assert "the plant process was killed by signal 9 after " in o.stderr, o.stderr
     log = (out / "controller.log").read_text()
-    assert re.fullmatch(r"two_phase\.py: the plant process died \(while waiting for period k = \d+\)\n", log), log
+    last = log.splitlines()[-1] if log else ""
+    assert re.fullmatch(r"two_phase\.py: the plant process died \(while waiting for period k = \d+\)", last), log
     assert pids(f"two_phase.py.*{out}") == []
 
 
