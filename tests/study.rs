@@ -317,3 +317,39 @@ fn a_failed_point_is_recorded_and_the_study_goes_on() {
     // A failed run has no metrics and no verdict, and does not pass.
     assert!(rows[3].ends_with(",,false,2"), "{}", rows[3]);
 }
+
+/// Ctrl-C during a co-simulated study (whose supervisors catch the signal) stops the study with
+/// exit 1: the interrupted point is left unfinished, no further point starts, and the restart
+/// reruns it, giving the in-process table.
+#[test]
+fn an_interrupted_cosim_study_stops_and_resumes() {
+    let dir = temp_dir("study", "interrupted");
+    let spec = write_study(&dir, "");
+    let out = dir.join("out");
+    let args = [spec.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "1", "--quiet", "--cosim"];
+    let child = Command::new(env!("CARGO_BIN_EXE_rubsim"))
+        .arg("study")
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Points 0 and 1 are the stiff ring (in process); point 2 is the first co-simulation.
+    let start = Instant::now();
+    while !out.join("points/0002/controller.log").exists() {
+        assert!(start.elapsed() < Duration::from_secs(60), "the first co-simulation never started");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let pid = child.id().to_string();
+    assert!(Command::new("kill").args(["-INT", &pid]).status().unwrap().success());
+    let o = watchdog(child, Duration::from_secs(60));
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("the study was interrupted"), "{}", stderr(&o));
+    assert!(!out.join("points/0002/outcome.json").exists(), "an interrupted point is not finished");
+    assert!(!out.join("points/0003").exists(), "no point starts after the signal");
+    let resumed = study(&args, &[]);
+    ok(&resumed);
+    let fresh = dir.join("fresh");
+    ok(&study(&[spec.to_str().unwrap(), "--out", fresh.to_str().unwrap(), "--quiet"], &[]));
+    assert_eq!(std::fs::read(out.join("study.csv")).unwrap(), std::fs::read(fresh.join("study.csv")).unwrap());
+}

@@ -268,7 +268,9 @@ async fn supervise(mut plant: Process, mut controller: Process, out: &Path) -> a
         controller.signal_group(libc::SIGTERM);
         let _ = plant.end(SECOND_GRACE).await;
         let _ = controller.end(SECOND_GRACE).await;
-        anyhow::bail!("interrupted by {name}: both processes stopped after {} periods", recorded_periods(out));
+        let periods = recorded_periods(out);
+        let why = format!("interrupted by {name}: both processes stopped after {periods} periods");
+        return Err(rubsim_orchestrator::study::Interrupted(why).into());
     }
     let (plant_name, controller_name) = (plant.name, controller.name);
     let (p, c) = match first {

@@ -2,6 +2,8 @@
 //! one, or merge the shards of one; its figures (the Pareto plot and the heat maps).
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 use rubsim_orchestrator::study::{self, Goal, Plan, Reporting, Shard, StudyResults, Table};
 use rubsim_orchestrator::{parallel, run};
@@ -73,7 +75,7 @@ enum StudyCommand {
 /// A study error with its exit code: 1 if an output could not be written, else 2 (bad input).
 fn input(e: study::StudyError) -> Failure {
     match e {
-        study::StudyError::Write { .. } => Failure::Run(e.into()),
+        study::StudyError::Write { .. } | study::StudyError::Interrupted(_) => Failure::Run(e.into()),
         e => Failure::Input(e.to_string()),
     }
 }
@@ -154,7 +156,14 @@ pub fn dispatch(args: StudyArgs) -> Result<(), Failure> {
             controller => run::run(s, controller, file, dir),
         }
     };
-    let options = study::Options { jobs, shard, force: args.force, reporting };
+    let stop = Arc::new(AtomicBool::new(false));
+    if args.cosim {
+        // A co-simulation supervises its processes with tokio's signal handlers, which replace the
+        // default end on Ctrl-C for the whole process: the study watches the same signals and
+        // starts no further point (each running one is stopped by its own supervisor).
+        watch_signals(stop.clone());
+    }
+    let options = study::Options { jobs, shard, force: args.force, reporting, stop };
     let (results, table) = study::execute(&plan, &out, &options, &runner).map_err(input)?;
     figures(&table, &out)?;
     let failed = results.records.iter().filter(|r| r.status == study::Status::Failed).count();
@@ -175,6 +184,26 @@ pub fn dispatch(args: StudyArgs) -> Result<(), Failure> {
     }
     println!("-> {}", out.join("study.csv").display());
     Ok(())
+}
+
+/// Sets `stop` on the first Ctrl-C, SIGTERM or SIGHUP, on a thread of its own.
+fn watch_signals(stop: Arc<AtomicBool>) {
+    std::thread::spawn(move || {
+        let Ok(runtime) = tokio::runtime::Builder::new_current_thread().enable_all().build() else { return };
+        runtime.block_on(async {
+            use tokio::signal::unix::{signal, SignalKind};
+            let (Ok(mut terminate), Ok(mut hangup)) = (signal(SignalKind::terminate()), signal(SignalKind::hangup()))
+            else {
+                return;
+            };
+            tokio::select! {
+                _ = tokio::signal::ctrl_c() => {}
+                _ = terminate.recv() => {}
+                _ = hangup.recv() => {}
+            }
+            stop.store(true, Ordering::SeqCst);
+        });
+    });
 }
 
 fn pareto_metrics(args: &StudyArgs) -> Result<Option<(String, String)>, Failure> {

@@ -3,6 +3,8 @@
 //! every finished point whose description is unchanged and reruns what was cut off.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 use controller::ControllerConfig;
@@ -19,6 +21,12 @@ use crate::parallel;
 /// One run of a point: scenario, its controller (none for a passive ring), the scenario file and
 /// the run directory; the metrics or why it failed.
 pub type Runner = dyn Fn(&Scenario, Option<ControllerConfig>, &Path, &Path) -> anyhow::Result<RunMetrics> + Sync;
+
+/// The error a runner returns when its run was interrupted (Ctrl-C, SIGTERM, SIGHUP): not an
+/// outcome of its point, which stays unfinished and is rerun on a restart; the study stops.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct Interrupted(pub String);
 
 /// The I-th of N slices of a study: the points p with p mod N = I.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -99,6 +107,8 @@ pub struct Options {
     pub force: bool,
     /// Progress on standard error.
     pub reporting: Reporting,
+    /// Set when the study is to stop (a signal): no further point starts.
+    pub stop: Arc<AtomicBool>,
 }
 
 /// Wall times of one execution.
@@ -180,7 +190,14 @@ fn finished(dir: &Path, expected: &PointFile) -> Option<Record> {
 }
 
 /// Runs one point into `dir` and records how it ended.
-fn run_point(plan: &Plan, p: usize, dir: &Path, relative: PathBuf, runner: &Runner) -> Result<Record, StudyError> {
+fn run_point(
+    plan: &Plan,
+    p: usize,
+    dir: &Path,
+    relative: PathBuf,
+    runner: &Runner,
+    stop: &AtomicBool,
+) -> Result<Record, StudyError> {
     let point = &plan.points[p];
     let file = &plan.scenarios[point.base];
     let started = Instant::now();
@@ -195,6 +212,10 @@ fn run_point(plan: &Plan, p: usize, dir: &Path, relative: PathBuf, runner: &Runn
         Err(anyhow::anyhow!("the run panicked: {}", message.unwrap_or_default()))
     });
     let (status, error, metrics) = match outcome {
+        Err(e) if e.downcast_ref::<Interrupted>().is_some() => {
+            stop.store(true, Ordering::SeqCst);
+            return Err(StudyError::Interrupted(format!("point {p}: {e}")));
+        }
         Ok(m) => (Status::Complete, None, Some(m)),
         Err(e) => (Status::Failed, Some(format!("{e:#}")), None),
     };
@@ -245,12 +266,15 @@ pub fn execute(
     let cut_off = todo.iter().filter(|&&p| out.join(relative(p)).exists()).count();
     let progress = Progress::new(options.reporting, &plan.spec.study.name, todo.len(), kept, cut_off);
     let results = parallel::map(options.jobs, &todo, |&p| -> Result<Record, StudyError> {
+        if options.stop.load(Ordering::SeqCst) {
+            return Err(StudyError::Interrupted(format!("point {p} not started")));
+        }
         let dir = out.join(relative(p));
         remove(&dir)?;
         std::fs::create_dir_all(&dir).map_err(io(&dir))?;
         let path = dir.join("point.json");
         plant::record::write_json(&path, &describe_point(p)).map_err(io(&path))?;
-        let record = run_point(plan, p, &dir, relative(p), runner);
+        let record = run_point(plan, p, &dir, relative(p), runner, &options.stop);
         progress.tick(record.as_ref().map_or(true, |r| r.status == Status::Failed), || {
             format!(
                 "point {p} ({}{})",

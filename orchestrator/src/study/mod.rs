@@ -13,7 +13,7 @@ mod table;
 
 use std::path::{Path, PathBuf};
 
-pub use execute::{execute, Options, Runner, Shard, Timing};
+pub use execute::{execute, Interrupted, Options, Runner, Shard, Timing};
 pub use points::{expand, literal, Point};
 pub use progress::Reporting;
 pub use results::{merge, StudyResults};
@@ -82,6 +82,9 @@ pub enum StudyError {
     /// The output directory cannot be locked: not a directory, unusable, or another run's.
     #[error(transparent)]
     Locked(#[from] crate::rundir::RunDirError),
+    /// A signal stopped the study; the interrupted points are rerun on a restart.
+    #[error("the study was interrupted ({0}); run the same command again to resume")]
+    Interrupted(String),
     /// Shards that do not form one study.
     #[error("merge: {0}")]
     Merge(String),
