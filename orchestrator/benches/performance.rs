@@ -1,0 +1,249 @@
+//! The table of BENCHMARKS.md in one run: the plant's cost per fine step and real-time factor
+//! (free flight, passive rub, active rub with the controller library; reduced and full model),
+//! the lock-step round trip of one period (iceoryx2 in its three waits against a Unix-socket pair
+//! and a pipe pair carrying the same frames), co-simulation over in-process wall time, and the
+//! cost per step over the number of shaft elements.
+//! `cargo bench -p rubsim-orchestrator --bench performance`
+
+use std::io::{Read, Write};
+use std::os::unix::net::UnixStream;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use plant::rig::Rig;
+use plant::run::{passive, run_closed_loop, Computed};
+use plant::scenario::Scenario;
+use protocol::ipc::{Hello, PlantEndpoint, Timeouts, WaitMode};
+use protocol::{ActuatorCommand, SensorFrame};
+
+const ROUND_TRIPS: u64 = 20_000;
+
+fn scenario(file: &str, overrides: &[&str]) -> Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios").join(file);
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    rubsim_orchestrator::setup::load(&path, &o).expect("bench scenario")
+}
+
+/// ns per fine step and the steps with a law, over `periods` controller periods after
+/// `warmup` periods, best of three; the controller library in the loop if the scenario is active.
+fn per_step(s: &Scenario, warmup: u64, periods: u64) -> (f64, usize) {
+    let mut rig = Rig::from_scenario(s).expect("rig");
+    let config = rubsim_orchestrator::setup::controller_config(s).expect("controller");
+    let mut state = controller::ControllerState::default();
+    let mut run = |rig: &mut Rig, n: u64| match &config {
+        Some(c) => {
+            let mut link = Computed::new(|frame: &SensorFrame| {
+                let (next, command, _) = c.step(&state, frame);
+                state = next;
+                command
+            });
+            run_closed_loop(rig, n, &mut link, |_| Ok(())).expect("run");
+        }
+        None => run_closed_loop(rig, n, &mut passive(), |_| Ok(())).expect("run"),
+    };
+    run(&mut rig, warmup);
+    let mut best = f64::INFINITY;
+    for _ in 0..3 {
+        let start = Instant::now();
+        run(&mut rig, periods);
+        best = best.min(start.elapsed().as_secs_f64() * 1e9 / (periods * rig.steps_per_period()) as f64);
+    }
+    (best, rig.integrator().q().len())
+}
+
+fn plant_table() {
+    println!("## Plant per fine step (in process, ΔtS = 1e-5 s, best of 3)\n");
+    println!("| case | model | DOF | ns per step | real-time factor |");
+    println!("|---|---|---|---|---|");
+    let free = ["unbalance.t_on=0.0", "ring.clearance=0.015", "timing.t_end=30"];
+    let rub = ["unbalance.t_on=0.0", "timing.t_end=30"];
+    let cases: [(&str, &str, &[&str]); 3] = [
+        ("free flight", "passive-500rpm.toml", &free),
+        ("passive rub", "passive-500rpm.toml", &rub),
+        ("active rub (controller library)", "active-500rpm.toml", &rub),
+    ];
+    for (label, file, overrides) in cases {
+        for (model, extra) in [("Craig–Bampton", None), ("full FE", Some("reduction.kind=\"full\""))] {
+            let mut o = overrides.to_vec();
+            o.extend(extra);
+            let (ns, dof) = per_step(&scenario(file, &o), 5_000, 5_000);
+            println!("| {label} | {model} | {dof} | {ns:.0} | {:.1} |", 1e9 / ns / 1e5);
+        }
+    }
+}
+
+/// Median and 99th percentile [µs] of round-trip samples [ns].
+fn quantiles(mut ns: Vec<u64>) -> (f64, f64) {
+    ns.sort_unstable();
+    let at = |q: f64| ns[((ns.len() - 1) as f64 * q).round() as usize] as f64 * 1e-3;
+    (at(0.5), at(0.99))
+}
+
+/// The peer side of a transport, in a child process: answers every frame with a command.
+fn peer(transport: &str, name: &str) {
+    protocol::ipc::pin_to_cpu(1);
+    let mode = match transport {
+        "spin" => Some(WaitMode::Spin),
+        "hybrid" => Some(WaitMode::Hybrid),
+        "block" => Some(WaitMode::Block),
+        _ => None,
+    };
+    if let Some(mode) = mode {
+        let hello = Hello::new(1e-4, ROUND_TRIPS);
+        protocol::ipc::serve(name, mode, Timeouts::for_peer(Duration::from_secs(10)), &hello, |f| ActuatorCommand {
+            k: f.k,
+            ..Default::default()
+        })
+        .expect("serve");
+        return;
+    }
+    // Unix socket or pipe: the frames on stdin, the commands on stdout (the parent's ends).
+    let (mut input, mut output): (Box<dyn Read>, Box<dyn Write>) =
+        (Box::new(std::io::stdin().lock()), Box::new(std::io::stdout().lock()));
+    let mut frame = [0u8; std::mem::size_of::<SensorFrame>()];
+    let command = [0u8; std::mem::size_of::<ActuatorCommand>()];
+    for _ in 0..ROUND_TRIPS {
+        input.read_exact(&mut frame).expect("frame");
+        output.write_all(&command).expect("command");
+        output.flush().expect("flush");
+    }
+}
+
+fn spawn_peer(transport: &str, name: &str, stdin: Stdio, stdout: Stdio) -> Child {
+    Command::new(std::env::current_exe().expect("bench binary"))
+        .args(["--peer", transport, name])
+        .stdin(stdin)
+        .stdout(stdout)
+        .spawn()
+        .expect("peer")
+}
+
+/// One lock-step exchange per period over a byte stream: 56 bytes out, 32 back.
+fn stream_round_trips(mut tx: impl Write, mut rx: impl Read) -> Vec<u64> {
+    let frame = [0u8; std::mem::size_of::<SensorFrame>()];
+    let mut command = [0u8; std::mem::size_of::<ActuatorCommand>()];
+    (0..ROUND_TRIPS)
+        .map(|_| {
+            let start = Instant::now();
+            tx.write_all(&frame).expect("frame");
+            tx.flush().expect("flush");
+            rx.read_exact(&mut command).expect("command");
+            start.elapsed().as_nanos() as u64
+        })
+        .collect()
+}
+
+fn ipc_table() {
+    println!("\n## Lock-step round trip of one period ({ROUND_TRIPS} periods, plant side on core 0, peer on core 1)\n");
+    println!("| transport | median µs | p99 µs |");
+    println!("|---|---|---|");
+    protocol::ipc::pin_to_cpu(0);
+    for (label, mode, transport) in [
+        ("iceoryx2, spin", WaitMode::Spin, "spin"),
+        ("iceoryx2, hybrid", WaitMode::Hybrid, "hybrid"),
+        ("iceoryx2, block", WaitMode::Block, "block"),
+    ] {
+        let name = format!("rubsim-bench-{}-{transport}", std::process::id());
+        let mut child = spawn_peer(transport, &name, Stdio::null(), Stdio::null());
+        let hello = Hello::new(1e-4, ROUND_TRIPS);
+        let plant =
+            PlantEndpoint::connect(&name, mode, Timeouts::for_peer(Duration::from_secs(10)), &hello).expect("connect");
+        let samples: Vec<u64> = (0..ROUND_TRIPS)
+            .map(|k| {
+                let start = Instant::now();
+                plant.send(SensorFrame { k, ..Default::default() }).expect("send");
+                plant.receive(k, |c| c.k).expect("receive");
+                start.elapsed().as_nanos() as u64
+            })
+            .collect();
+        child.wait().expect("peer ends");
+        let (median, p99) = quantiles(samples);
+        println!("| {label} | {median:.2} | {p99:.2} |");
+    }
+    let (ours, theirs) = UnixStream::pair().expect("socket pair");
+    let mut child = spawn_peer(
+        "stream",
+        "-",
+        Stdio::from(std::os::fd::OwnedFd::from(theirs.try_clone().expect("clone"))),
+        Stdio::from(std::os::fd::OwnedFd::from(theirs)),
+    );
+    let (median, p99) = quantiles(stream_round_trips(&ours, &ours));
+    child.wait().expect("peer ends");
+    println!("| Unix socket pair, blocking | {median:.2} | {p99:.2} |");
+    let mut child = spawn_peer("stream", "-", Stdio::piped(), Stdio::piped());
+    let (tx, rx) = (child.stdin.take().expect("stdin"), child.stdout.take().expect("stdout"));
+    let (median, p99) = quantiles(stream_round_trips(tx, rx));
+    child.wait().expect("peer ends");
+    println!("| pipe pair, blocking | {median:.2} | {p99:.2} |");
+}
+
+/// Wall time of `rubsim run` on the active reference with `extra` arguments [s], best of 3.
+fn rubsim_wall(extra: &[&str]) -> f64 {
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/active-500rpm.toml");
+    let out = std::env::temp_dir().join(format!("rubsim-bench-run-{}", std::process::id()));
+    let mut best = f64::INFINITY;
+    for _ in 0..3 {
+        let mut args = vec!["run".to_string(), scenario.display().to_string(), "--force".into(), "--out".into()];
+        args.push(out.display().to_string());
+        args.extend(extra.iter().map(|s| s.to_string()));
+        let status =
+            Command::new(env!("CARGO_BIN_EXE_rubsim")).args(&args).stdout(Stdio::null()).status().expect("rubsim");
+        assert!(status.success(), "rubsim {args:?}");
+        let summary = plant::record::Summary::read(&out).expect("summary");
+        best = best.min(summary.performance.wall_s);
+    }
+    let _ = std::fs::remove_dir_all(&out);
+    best
+}
+
+fn cosim_table() {
+    println!("\n## The active reference run (8 s simulated), best of 3\n");
+    println!("| mode | wall s | real-time factor |");
+    println!("|---|---|---|");
+    let inside = rubsim_wall(&["--in-process"]);
+    println!("| in process | {inside:.3} | {:.2} |", 8.0 / inside);
+    for wait in ["hybrid", "spin", "block"] {
+        let apart = rubsim_wall(&["--wait", wait]);
+        println!("| two processes, {wait} | {apart:.3} | {:.2} (× {:.3} of in process) |", 8.0 / apart, apart / inside);
+    }
+}
+
+fn scaling_table() {
+    println!("\n## Passive rub per fine step over shaft elements (best of 3)\n");
+    println!("| elements | Craig–Bampton DOF | ns per step | full FE DOF | ns per step |");
+    println!("|---|---|---|---|---|");
+    for elements in [8, 16, 32, 64, 128, 256] {
+        let e = format!("shaft.elements={elements}");
+        let base = ["unbalance.t_on=0.0", "timing.t_end=30", e.as_str()];
+        let reduced = per_step(&scenario("passive-500rpm.toml", &base), 2_000, 1_000);
+        let mut full = base.to_vec();
+        full.push("reduction.kind=\"full\"");
+        let periods = if elements >= 128 { 20 } else { 200 };
+        let full = per_step(&scenario("passive-500rpm.toml", &full), periods, periods);
+        println!("| {elements} | {} | {:.0} | {} | {:.0} |", reduced.1, reduced.0, full.1, full.0);
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(i) = args.iter().position(|a| a == "--peer") {
+        peer(&args[i + 1], &args[i + 2]);
+        return;
+    }
+    // `cargo bench` passes --bench; any other argument names the sections to run.
+    let only: Vec<&str> = args[1..].iter().map(String::as_str).filter(|a| !a.starts_with('-')).collect();
+    let want = |s: &str| only.is_empty() || only.contains(&s);
+    if want("plant") {
+        plant_table();
+    }
+    if want("ipc") {
+        ipc_table();
+    }
+    if want("cosim") {
+        cosim_table();
+    }
+    if want("scaling") {
+        scaling_table();
+    }
+}
