@@ -24,11 +24,11 @@ pub struct StudyArgs {
     /// directory holding this study already is resumed.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Runs at once (default: the machine's cores).
+    /// Runs at once (default: the machine's cores; with --cosim half of them).
     #[arg(long)]
     jobs: Option<usize>,
     /// Run each active point as two processes (plant and controller over iceoryx2) instead of in
-    /// this process.
+    /// this process; they wait in hybrid mode when every process has a core, else blocking.
     #[arg(long)]
     cosim: bool,
     /// No progress on standard error.
@@ -117,11 +117,16 @@ pub fn dispatch(args: StudyArgs) -> Result<(), Failure> {
             target.display()
         )));
     }
+    let cores = parallel::default_jobs();
     let jobs = match args.jobs {
         Some(0) => return Err(Failure::Input("--jobs = 0: must be ≥ 1".into())),
         Some(n) => n,
-        None => parallel::default_jobs(),
+        // A co-simulation takes two cores, plant and controller.
+        None if args.cosim => (cores / 2).max(1),
+        None => cores,
     };
+    // Spinning waiters need a core each; with more processes than cores they block instead.
+    let wait = if 2 * jobs <= cores { protocol::ipc::WaitMode::Hybrid } else { protocol::ipc::WaitMode::Block };
     let shard = match args.shard {
         Some(s) => Some(s),
         None => Shard::from_env(|k| std::env::var(k).ok(), args.shards).map_err(Failure::Input)?,
@@ -146,11 +151,8 @@ pub fn dispatch(args: StudyArgs) -> Result<(), Failure> {
           -> anyhow::Result<plant::metrics::RunMetrics> {
         match controller {
             Some(config) if cosim_runs => {
-                let options = cosim::CosimOptions {
-                    controller: None,
-                    wait: protocol::ipc::WaitMode::Hybrid,
-                    peer_timeout: std::time::Duration::from_secs(5),
-                };
+                let options =
+                    cosim::CosimOptions { controller: None, wait, peer_timeout: std::time::Duration::from_secs(5) };
                 cosim::run_two_process(s, config, file, dir, &options)
             }
             controller => run::run(s, controller, file, dir),
