@@ -103,7 +103,8 @@ pub struct Plan {
     pub points: Vec<Point>,
     /// The ring's travel per axis at each point (`actuator.stroke`) [m].
     pub travel: Vec<f64>,
-    /// CRC-32 of the study file and every base scenario's text: the study's identity.
+    /// CRC-32 of rubsim's version, the study file and every base scenario's text: the study's
+    /// identity.
     pub fingerprint: String,
 }
 

@@ -15,7 +15,7 @@ use super::StudyError;
 pub struct StudyResults {
     /// The study's name.
     pub name: String,
-    /// CRC-32 of the study file and its base scenarios.
+    /// CRC-32 of rubsim's version, the study file and its base scenarios.
     pub fingerprint: String,
     /// The study file's text.
     pub spec_text: String,
@@ -49,8 +49,8 @@ impl StudyResults {
 }
 
 /// Joins the shards' results into the study's: refuses shards of different studies, of different
-/// shard counts, a shard twice or one missing. Record directories become relative to `out`'s
-/// parent-free form: they keep the shard directory they were run in.
+/// shard counts, a shard twice or one missing. Each record's directory is prefixed with the
+/// directory of its shard, where its run stays.
 pub fn merge(dirs: &[PathBuf]) -> Result<StudyResults, StudyError> {
     let mut parts = Vec::new();
     for dir in dirs {
