@@ -147,6 +147,18 @@ fn every_hostile_input_exits_2_naming_what_is_wrong_without_a_panic() {
         &["robustness", "--out", &out, "--map", MAP, "--baseline", PASSIVE, "--active", ACTIVE, "--mount", "1,2,3"],
         &["--mount"],
     ));
+    cases.push(case("study --best on a file", &["study", MAP, "--best"], &["--best", "output directory"]));
+    cases.push(case(
+        "study file missing",
+        &["study", "/nonexistent/study.toml", "--out", &out],
+        &["/nonexistent/study.toml"],
+    ));
+    cases.push(case("study without --out", &["study", MAP], &["--out"]));
+    cases.push(case(
+        "study merge of nothing there",
+        &["study", "merge", "/nonexistent", "--out", &out],
+        &["/nonexistent"],
+    ));
     cases.push(case(
         "map that is not a study file",
         &["robustness", "--out", &out, "--map", PASSIVE, "--baseline", PASSIVE, "--active", ACTIVE],

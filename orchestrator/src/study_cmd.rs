@@ -102,6 +102,12 @@ pub fn dispatch(args: StudyArgs) -> Result<(), Failure> {
         if args.out.is_some() {
             return Err(Failure::Input("--best reads a finished study: give its directory, without --out".into()));
         }
+        if !target.is_dir() {
+            return Err(Failure::Input(format!(
+                "--best {}: give a study's output directory (the --out of `rubsim study`), not a file",
+                target.display()
+            )));
+        }
         let results = StudyResults::read(&target).map_err(input)?;
         let table = Table::build(&results.spec().map_err(input)?, &results.records).map_err(input)?;
         return print_best(&table, args.top, pareto.as_ref());
