@@ -165,9 +165,8 @@ impl Table {
             let Some(record) = by_point[p] else { continue };
             let own = metric_cells(p);
             let crit = judge(spec, &points, &by_point, point, record);
-            let applicable = !spec.criteria.is_empty() || record.status == Status::Complete;
-            let passed = applicable
-                && record.status == Status::Complete
+            // A complete run passes when every criterion is met (with none, every complete run).
+            let passed = record.status == Status::Complete
                 && spec
                     .criteria
                     .iter()
