@@ -27,7 +27,6 @@ impl Map {
     /// list of numbers (the map's one home is `studies/robustness-map.toml`).
     pub fn from_study(path: &Path) -> Result<Self, StudyError> {
         let (spec, _) = crate::study::spec::read(path)?;
-        let invalid = |key: String, value: String, rule: &str| StudyError::Invalid { key, value, rule: rule.into() };
         let mut forces = None;
         let mut frictions = None;
         for (i, v) in spec.vary.iter().enumerate().filter(|(_, v)| v.condition) {
@@ -39,7 +38,7 @@ impl Map {
                 "unbalance.force" => &mut forces,
                 "contact.mu" => &mut frictions,
                 other => {
-                    return Err(invalid(
+                    return Err(StudyError::invalid(
                         format!("vary[{i}].key"),
                         format!("{other:?}"),
                         "the robustness map's conditions are unbalance.force and contact.mu",
@@ -47,12 +46,16 @@ impl Map {
                 }
             };
             *slot = Some(numbers.ok_or_else(|| {
-                invalid(format!("vary[{i}].values"), v.key.clone(), "the map's conditions are lists of numbers")
+                StudyError::invalid(
+                    format!("vary[{i}].values"),
+                    v.key.clone(),
+                    "the map's conditions are lists of numbers",
+                )
             })?);
         }
         match (forces, frictions) {
             (Some(forces), Some(frictions)) => Ok(Self { forces, frictions }),
-            _ => Err(invalid(
+            _ => Err(StudyError::invalid(
                 "vary".into(),
                 path.display().to_string(),
                 "the map needs the conditions unbalance.force and contact.mu",

@@ -16,7 +16,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # two_phase.py beside this file
-from two_phase import RingLoop, model_from, parameters  # noqa: E402 (also makes `rubsim` importable)
+from two_phase import model_from, parameters, ring_loop  # noqa: E402 (also makes `rubsim` importable)
 
 from rubsim import ActuatorCommand, Controller, Phase  # noqa: E402
 
@@ -31,15 +31,7 @@ class RingPositioner(Controller):
         p = parameters(getattr(params.config, "parameters", None))
         self.model = model_from(params.config.model)
         self.dt = params.config.dt
-        self.ring_loop = RingLoop(
-            kp=p["position_kp"],
-            kd=p["position_kd"],
-            soft_stop_start=p["soft_stop_start"],
-            soft_stop_kp=p["soft_stop_kp"],
-            friction_velocity=p["friction_velocity"],
-            prediction_periods=p["prediction_periods"],
-            friction_at_rest=p["friction_at_rest"],
-        )
+        self.ring_loop = ring_loop(p)
         self.previous_ring = None  # the previous frame's ring position r_a [m]
 
     def step(self, frame):

@@ -248,6 +248,19 @@ def parameters(table) -> dict:
     return p
 
 
+def ring_loop(p: dict) -> RingLoop:
+    """The ring position loop of the tuning (``ControllerParameters::ring_loop``)."""
+    return RingLoop(
+        kp=p["position_kp"],
+        kd=p["position_kd"],
+        soft_stop_start=p["soft_stop_start"],
+        soft_stop_kp=p["soft_stop_kp"],
+        friction_velocity=p["friction_velocity"],
+        prediction_periods=p["prediction_periods"],
+        friction_at_rest=p["friction_at_rest"],
+    )
+
+
 def model_from(table) -> ActuatorModel:
     """The actuator model from ``config.model``."""
     try:
@@ -280,15 +293,7 @@ class TwoPhase(Controller):
         self.clearance = float(config.clearance)  # δ0 [m]
         self.dt = config.dt  # ΔtC [s]
         p = self.p
-        self.ring_loop = RingLoop(
-            kp=p["position_kp"],
-            kd=p["position_kd"],
-            soft_stop_start=p["soft_stop_start"],
-            soft_stop_kp=p["soft_stop_kp"],
-            friction_velocity=p["friction_velocity"],
-            prediction_periods=p["prediction_periods"],
-            friction_at_rest=p["friction_at_rest"],
-        )
+        self.ring_loop = ring_loop(p)
         # ControllerState
         self.phase = Phase.INACTIVE
         self.previous = None  # the previous frame's (r_r, r_a)

@@ -201,10 +201,10 @@ fn run_point(
     let point = &plan.points[p];
     let file = &plan.scenarios[point.base];
     let started = Instant::now();
+    let s = &plan.loaded[p];
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| -> anyhow::Result<RunMetrics> {
-        let s = crate::setup::load(file, &point.overrides)?;
-        let controller = crate::setup::controller_config(&s)?;
-        runner(&s, controller, file, dir)
+        let controller = crate::setup::controller_config(s)?;
+        runner(s, controller, file, dir)
     }))
     .unwrap_or_else(|panic| {
         let message =
@@ -224,7 +224,7 @@ fn run_point(
         status,
         error,
         wall_s: started.elapsed().as_secs_f64(),
-        travel: plan.travel[p],
+        travel: s.actuator.stroke,
         dir: relative,
         metrics,
     };

@@ -65,10 +65,6 @@ pub(super) fn criterion_columns(spec: &Spec) -> Vec<String> {
     out
 }
 
-fn invalid(key: String, value: impl std::fmt::Display, rule: &str) -> StudyError {
-    StudyError::Invalid { key, value: value.to_string(), rule: rule.into() }
-}
-
 /// Checks criteria, objectives and figures against the metrics and the bases: each name a known
 /// metric, each baseline matched at the same conditions.
 pub fn check(spec: &Spec) -> Result<(), StudyError> {
@@ -82,36 +78,42 @@ pub fn check(spec: &Spec) -> Result<(), StudyError> {
             || roots.contains(&c.name.as_str())
             || ["point", "base", "status", "error", "passed", "design"].contains(&c.name.as_str())
         {
-            return Err(invalid(
+            return Err(StudyError::invalid(
                 key("name"),
                 format!("{:?}", c.name),
                 "must be non-empty and not a metric's or a column's name",
             ));
         }
         if spec.criteria[..i].iter().any(|o| o.name == c.name) {
-            return Err(invalid(key("name"), format!("{:?}", c.name), "criterion names are unique"));
+            return Err(StudyError::invalid(key("name"), format!("{:?}", c.name), "criterion names are unique"));
         }
         let needs_metric = c.kind != Kind::Paper;
         match (&c.metric, needs_metric) {
             (Some(m), true) if !metrics.contains(m) => {
-                return Err(invalid(
+                return Err(StudyError::invalid(
                     key("metric"),
                     format!("{m:?}"),
                     "names no summary metric (docs/studies.md lists them)",
                 ));
             }
-            (None, true) => return Err(invalid(key("metric"), "(none)", "a bound or reduction names its metric")),
+            (None, true) => {
+                return Err(StudyError::invalid(key("metric"), "(none)", "a bound or reduction names its metric"))
+            }
             (Some(m), false) => {
-                return Err(invalid(key("metric"), format!("{m:?}"), "the paper's criterion has its own metrics"))
+                return Err(StudyError::invalid(
+                    key("metric"),
+                    format!("{m:?}"),
+                    "the paper's criterion has its own metrics",
+                ))
             }
             _ => {}
         }
         if c.kind == Kind::Bound {
             if c.min.is_none() && c.max.is_none() {
-                return Err(invalid(key("max"), "(none)", "a bound gives `min`, `max` or both"));
+                return Err(StudyError::invalid(key("max"), "(none)", "a bound gives `min`, `max` or both"));
             }
             if c.against.is_some() || c.at_least.is_some() {
-                return Err(invalid(
+                return Err(StudyError::invalid(
                     key("against"),
                     format!("{:?}", c.against),
                     "a bound has no baseline (`against`, `at_least`)",
@@ -120,19 +122,31 @@ pub fn check(spec: &Spec) -> Result<(), StudyError> {
             continue;
         }
         if c.min.is_some() || c.max.is_some() {
-            return Err(invalid(key("max"), format!("{:?}", c.max.or(c.min)), "`min` and `max` belong to a bound"));
+            return Err(StudyError::invalid(
+                key("max"),
+                format!("{:?}", c.max.or(c.min)),
+                "`min` and `max` belong to a bound",
+            ));
         }
         match (c.kind, c.at_least) {
-            (Kind::Reduction, None) => return Err(invalid(key("at_least"), "(none)", "a reduction gives `at_least`")),
-            (Kind::Reduction, Some(x)) if !x.is_finite() => return Err(invalid(key("at_least"), x, "must be finite")),
+            (Kind::Reduction, None) => {
+                return Err(StudyError::invalid(key("at_least"), "(none)", "a reduction gives `at_least`"))
+            }
+            (Kind::Reduction, Some(x)) if !x.is_finite() => {
+                return Err(StudyError::invalid(key("at_least"), x, "must be finite"))
+            }
             (Kind::Paper, Some(x)) => {
-                return Err(invalid(key("at_least"), x, "the paper's thresholds are fixed (criteria::PAPER)"))
+                return Err(StudyError::invalid(
+                    key("at_least"),
+                    x,
+                    "the paper's thresholds are fixed (criteria::PAPER)",
+                ))
             }
             _ => {}
         }
         let against = c.against.as_deref().unwrap_or_default();
         let Some(b0) = spec.base_index(against) else {
-            return Err(invalid(key("against"), format!("{against:?}"), "names no [[base]] label"));
+            return Err(StudyError::invalid(key("against"), format!("{against:?}"), "names no [[base]] label"));
         };
         let baseline_keys: Vec<&str> =
             (0..spec.vary.len()).filter(|&v| spec.applies(v, b0)).map(|v| spec.vary[v].key.as_str()).collect();
@@ -142,7 +156,7 @@ pub fn check(spec: &Spec) -> Result<(), StudyError> {
                 .map(|v| spec.vary[v].key.as_str())
                 .collect();
             if conditions != baseline_keys {
-                return Err(invalid(
+                return Err(StudyError::invalid(
                     key("against"),
                     format!("{against:?}"),
                     &format!(
@@ -156,7 +170,7 @@ pub fn check(spec: &Spec) -> Result<(), StudyError> {
     }
     for (i, o) in spec.objectives.iter().enumerate() {
         if !known(&o.metric) {
-            return Err(invalid(
+            return Err(StudyError::invalid(
                 format!("objective[{i}].metric"),
                 format!("{:?}", o.metric),
                 "names no metric or criterion figure",
@@ -166,11 +180,15 @@ pub fn check(spec: &Spec) -> Result<(), StudyError> {
     for (i, h) in spec.figures.heatmap.iter().enumerate() {
         for (field, k) in [("x", &h.x), ("y", &h.y)] {
             if !spec.vary.iter().any(|v| v.key == *k) {
-                return Err(invalid(format!("figures.heatmap[{i}].{field}"), format!("{k:?}"), "must be a varied key"));
+                return Err(StudyError::invalid(
+                    format!("figures.heatmap[{i}].{field}"),
+                    format!("{k:?}"),
+                    "must be a varied key",
+                ));
             }
         }
         if h.metric != "passed" && !known(&h.metric) {
-            return Err(invalid(
+            return Err(StudyError::invalid(
                 format!("figures.heatmap[{i}].metric"),
                 format!("{:?}", h.metric),
                 "names no metric, criterion figure or `passed`",
@@ -178,7 +196,11 @@ pub fn check(spec: &Spec) -> Result<(), StudyError> {
         }
         if let Some(b) = &h.base {
             if spec.base_index(b).is_none() {
-                return Err(invalid(format!("figures.heatmap[{i}].base"), format!("{b:?}"), "names no [[base]] label"));
+                return Err(StudyError::invalid(
+                    format!("figures.heatmap[{i}].base"),
+                    format!("{b:?}"),
+                    "names no [[base]] label",
+                ));
             }
         }
     }

@@ -13,6 +13,8 @@ mod table;
 
 use std::path::{Path, PathBuf};
 
+use plant::scenario::Scenario;
+
 pub use execute::{execute, Interrupted, Options, Runner, Shard, Timing};
 pub use points::{expand, literal, Point};
 pub use progress::Reporting;
@@ -90,7 +92,14 @@ pub enum StudyError {
     Merge(String),
 }
 
-/// A study ready to run: the file, its points, and each point's allowed ring travel.
+impl StudyError {
+    /// The value `value` of `key` breaks `rule`.
+    pub fn invalid(key: String, value: impl std::fmt::Display, rule: &str) -> Self {
+        StudyError::Invalid { key, value: value.to_string(), rule: rule.into() }
+    }
+}
+
+/// A study ready to run: the file, its points, and each point's checked scenario.
 #[derive(Debug, Clone)]
 pub struct Plan {
     /// The study file as read.
@@ -101,8 +110,8 @@ pub struct Plan {
     pub scenarios: Vec<PathBuf>,
     /// Every point.
     pub points: Vec<Point>,
-    /// The ring's travel per axis at each point (`actuator.stroke`) [m].
-    pub travel: Vec<f64>,
+    /// Each point's scenario, loaded and checked with its overrides.
+    pub loaded: Vec<Scenario>,
     /// CRC-32 of rubsim's version, the study file and every base scenario's text: the study's
     /// identity.
     pub fingerprint: String,
@@ -138,7 +147,7 @@ impl Plan {
             hasher.update(&std::fs::read(&file).map_err(unreadable)?);
             scenarios.push(file);
         }
-        let mut travel = Vec::with_capacity(points.len());
+        let mut loaded = Vec::with_capacity(points.len());
         for p in &points {
             let s = crate::setup::load(&scenarios[p.base], &p.overrides).map_err(|e| StudyError::Point {
                 index: p.index,
@@ -146,9 +155,9 @@ impl Plan {
                 values: describe(&spec, p),
                 message: e.to_string(),
             })?;
-            travel.push(s.actuator.stroke);
+            loaded.push(s);
         }
         let fingerprint = format!("{:08x}", hasher.finalize());
-        Ok(Self { spec, text, scenarios, points, travel, fingerprint })
+        Ok(Self { spec, text, scenarios, points, loaded, fingerprint })
     }
 }

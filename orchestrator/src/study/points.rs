@@ -93,18 +93,14 @@ struct Group {
     rows: Vec<Vec<toml::Value>>,
 }
 
-fn invalid(key: String, value: impl std::fmt::Display, rule: &str) -> StudyError {
-    StudyError::Invalid { key, value: value.to_string(), rule: rule.into() }
-}
-
 /// Checks the structure of the file (each rule names its key) and forms the groups.
 fn groups(spec: &Spec) -> Result<Vec<Group>, StudyError> {
     if spec.bases.is_empty() {
-        return Err(invalid("base".into(), "[]", "a study needs at least one [[base]]"));
+        return Err(StudyError::invalid("base".into(), "[]", "a study needs at least one [[base]]"));
     }
     for (i, b) in spec.bases.iter().enumerate() {
         if b.label.is_empty() || spec.bases[..i].iter().any(|o| o.label == b.label) {
-            return Err(invalid(
+            return Err(StudyError::invalid(
                 format!("base[{i}].label"),
                 format!("{:?}", b.label),
                 "labels must be non-empty and unique",
@@ -113,55 +109,63 @@ fn groups(spec: &Spec) -> Result<Vec<Group>, StudyError> {
     }
     if let Some(s) = &spec.sample {
         if s.count == 0 {
-            return Err(invalid("sample.count".into(), 0, "must be ≥ 1"));
+            return Err(StudyError::invalid("sample.count".into(), 0, "must be ≥ 1"));
         }
     }
     for (i, v) in spec.vary.iter().enumerate() {
         let key = |field: &str| format!("vary[{i}].{field}");
         if v.key.is_empty() || v.key.contains('=') {
-            return Err(invalid(
+            return Err(StudyError::invalid(
                 key("key"),
                 format!("{:?}", v.key),
                 "must be a dotted scenario key, e.g. `unbalance.force`",
             ));
         }
         if spec.vary[..i].iter().any(|o| o.key == v.key) {
-            return Err(invalid(key("key"), format!("{:?}", v.key), "each key is varied by one entry only"));
+            return Err(StudyError::invalid(
+                key("key"),
+                format!("{:?}", v.key),
+                "each key is varied by one entry only",
+            ));
         }
         match (&v.values, v.range, v.count) {
             (Some(_), Some(_), _) | (None, None, _) => {
-                return Err(invalid(key("values"), &v.key, "give either `values` or `range`"));
+                return Err(StudyError::invalid(key("values"), &v.key, "give either `values` or `range`"));
             }
             (Some(values), None, count) => {
                 if values.is_empty() {
-                    return Err(invalid(key("values"), "[]", "give at least one value"));
+                    return Err(StudyError::invalid(key("values"), "[]", "give at least one value"));
                 }
                 if count.is_some() {
-                    return Err(invalid(key("count"), count.unwrap_or(0), "`count` belongs to a `range`"));
+                    return Err(StudyError::invalid(key("count"), count.unwrap_or(0), "`count` belongs to a `range`"));
                 }
             }
             (None, Some([low, high]), count) => {
                 if !(low.is_finite() && high.is_finite() && low < high) {
-                    return Err(invalid(
+                    return Err(StudyError::invalid(
                         key("range"),
                         format!("[{low}, {high}]"),
                         "must be finite numbers, low < high",
                     ));
                 }
                 if v.spacing == Spacing::Log && low <= 0.0 {
-                    return Err(invalid(key("range"), format!("[{low}, {high}]"), "a log range must lie above 0"));
+                    return Err(StudyError::invalid(
+                        key("range"),
+                        format!("[{low}, {high}]"),
+                        "a log range must lie above 0",
+                    ));
                 }
                 match count {
-                    Some(0) => return Err(invalid(key("count"), 0, "must be ≥ 1")),
+                    Some(0) => return Err(StudyError::invalid(key("count"), 0, "must be ≥ 1")),
                     None if spec.sample.is_none() => {
-                        return Err(invalid(
+                        return Err(StudyError::invalid(
                             key("count"),
                             "(none)",
                             "a range needs a `count`, or a [sample] to draw it",
                         ));
                     }
                     None if v.group.is_some() => {
-                        return Err(invalid(
+                        return Err(StudyError::invalid(
                             key("group"),
                             format!("{:?}", v.group),
                             "sampled entries form one group of their own",
@@ -173,7 +177,7 @@ fn groups(spec: &Spec) -> Result<Vec<Group>, StudyError> {
         }
         if let Some(labels) = &v.bases {
             if let Some(bad) = labels.iter().find(|l| spec.base_index(l).is_none()) {
-                return Err(invalid(key("bases"), format!("{bad:?}"), "names no [[base]] label"));
+                return Err(StudyError::invalid(key("bases"), format!("{bad:?}"), "names no [[base]] label"));
             }
         }
     }
@@ -197,7 +201,7 @@ fn groups(spec: &Spec) -> Result<Vec<Group>, StudyError> {
         for &e in &entries[1..] {
             let v = &spec.vary[e];
             if v.condition != first.condition || v.bases != first.bases {
-                return Err(invalid(
+                return Err(StudyError::invalid(
                     format!("vary[{e}].group"),
                     format!("{:?}", v.group.as_deref().unwrap_or("sample")),
                     "entries zipped together must agree on `condition` and `bases`",
@@ -211,7 +215,7 @@ fn groups(spec: &Spec) -> Result<Vec<Group>, StudyError> {
             let columns: Vec<Vec<toml::Value>> = entries.iter().map(|&e| grid_values(spec, e)).collect();
             let n = columns[0].len();
             if let Some((e, c)) = entries.iter().zip(&columns).find(|(_, c)| c.len() != n) {
-                return Err(invalid(
+                return Err(StudyError::invalid(
                     format!("vary[{e}]"),
                     c.len(),
                     &format!("zipped entries need equal counts ({} has {n})", spec.vary[entries[0]].key),
