@@ -52,10 +52,13 @@ fn per_step(s: &Scenario, warmup: u64, periods: u64) -> (f64, usize) {
     (best, rig.integrator().q().len())
 }
 
+/// The same case with the dense map (the reference, and the "before") and the modal one.
+const MAPS: [&str; 2] = ["solver.free_flight=\"dense\"", "solver.free_flight=\"modal\""];
+
 fn plant_table() {
     println!("## Plant per fine step (in process, ΔtS = 1e-5 s, best of 3)\n");
-    println!("| case | model | DOF | ns per step | real-time factor |");
-    println!("|---|---|---|---|---|");
+    println!("| case | model | DOF | dense map ns | modal ns | real-time factor (dense → modal) |");
+    println!("|---|---|---|---|---|---|");
     let free = ["unbalance.t_on=0.0", "ring.clearance=0.015", "timing.t_end=30"];
     let rub = ["unbalance.t_on=0.0", "timing.t_end=30"];
     let cases: [(&str, &str, &[&str]); 3] = [
@@ -65,10 +68,17 @@ fn plant_table() {
     ];
     for (label, file, overrides) in cases {
         for (model, extra) in [("Craig–Bampton", None), ("full FE", Some("reduction.kind=\"full\""))] {
-            let mut o = overrides.to_vec();
-            o.extend(extra);
-            let (ns, dof) = per_step(&scenario(file, &o), 5_000, 5_000);
-            println!("| {label} | {model} | {dof} | {ns:.0} | {:.1} |", 1e9 / ns / 1e5);
+            let [(dense, dof), (modal, _)] = MAPS.map(|map| {
+                let mut o = overrides.to_vec();
+                o.extend(extra);
+                o.push(map);
+                per_step(&scenario(file, &o), 5_000, 5_000)
+            });
+            println!(
+                "| {label} | {model} | {dof} | {dense:.0} | {modal:.0} | {:.1} → {:.1} |",
+                1e9 / dense / 1e5,
+                1e9 / modal / 1e5
+            );
         }
     }
 }
@@ -201,27 +211,42 @@ fn cosim_table() {
     println!("\n## The active reference run (8 s simulated), best of 3\n");
     println!("| mode | wall s | real-time factor |");
     println!("|---|---|---|");
+    let dense = rubsim_wall(&["--in-process", "--set", MAPS[0]]);
+    println!("| in process, dense map | {dense:.3} | {:.2} |", 8.0 / dense);
     let inside = rubsim_wall(&["--in-process"]);
-    println!("| in process | {inside:.3} | {:.2} |", 8.0 / inside);
+    println!("| in process, modal | {inside:.3} | {:.2} |", 8.0 / inside);
     for wait in ["hybrid", "spin", "block"] {
         let apart = rubsim_wall(&["--wait", wait]);
-        println!("| two processes, {wait} | {apart:.3} | {:.2} (× {:.3} of in process) |", 8.0 / apart, apart / inside);
+        println!(
+            "| two processes, modal, {wait} | {apart:.3} | {:.2} (× {:.3} of in process) |",
+            8.0 / apart,
+            apart / inside
+        );
     }
 }
 
 fn scaling_table() {
     println!("\n## Passive rub per fine step over shaft elements (best of 3)\n");
-    println!("| elements | Craig–Bampton DOF | ns per step | full FE DOF | ns per step |");
-    println!("|---|---|---|---|---|");
+    println!("| elements | Craig–Bampton DOF | dense ns | modal ns | full FE DOF | dense ns | modal ns |");
+    println!("|---|---|---|---|---|---|---|");
     for elements in [8, 16, 32, 64, 128, 256] {
         let e = format!("shaft.elements={elements}");
         let base = ["unbalance.t_on=0.0", "timing.t_end=30", e.as_str()];
-        let reduced = per_step(&scenario("passive-500rpm.toml", &base), 2_000, 1_000);
-        let mut full = base.to_vec();
-        full.push("reduction.kind=\"full\"");
+        let [reduced_dense, reduced_modal] = MAPS.map(|map| {
+            let mut o = base.to_vec();
+            o.push(map);
+            per_step(&scenario("passive-500rpm.toml", &o), 2_000, 1_000)
+        });
         let periods = if elements >= 128 { 20 } else { 200 };
-        let full = per_step(&scenario("passive-500rpm.toml", &full), periods, periods);
-        println!("| {elements} | {} | {:.0} | {} | {:.0} |", reduced.1, reduced.0, full.1, full.0);
+        let [full_dense, full_modal] = MAPS.map(|map| {
+            let mut o = base.to_vec();
+            o.extend(["reduction.kind=\"full\"", map]);
+            per_step(&scenario("passive-500rpm.toml", &o), periods, periods)
+        });
+        println!(
+            "| {elements} | {} | {:.0} | {:.0} | {} | {:.0} | {:.0} |",
+            reduced_dense.1, reduced_dense.0, reduced_modal.0, full_dense.1, full_dense.0, full_modal.0
+        );
     }
 }
 

@@ -36,8 +36,18 @@ impl ActuatorParameters {
     /// The coil current after a step `dt` of the amplifier lag with the command held: exact
     /// solution of τ di/dt = i_cmd − i, the command first limited to ±i0.
     pub fn advance_current(&self, current: f64, command: f64, dt: f64) -> f64 {
+        self.advance_current_by(current, command, self.lag(dt))
+    }
+
+    /// e^{−dt/τ_i}: the part of a current error left after `dt` [-].
+    pub fn lag(&self, dt: f64) -> f64 {
+        (-dt / self.amplifier_time_constant).exp()
+    }
+
+    /// [`Self::advance_current`] with the step's [`Self::lag`] computed once (the same bits).
+    pub fn advance_current_by(&self, current: f64, command: f64, lag: f64) -> f64 {
         let target = command.clamp(-self.bias_current, self.bias_current);
-        target + (current - target) * (-dt / self.amplifier_time_constant).exp()
+        target + (current - target) * lag
     }
 }
 

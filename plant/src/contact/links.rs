@@ -24,6 +24,11 @@ impl SparseRow {
         row
     }
 
+    /// The DOFs of the row, in entry order.
+    pub fn dofs(&self) -> &[usize] {
+        &self.dofs[..self.len]
+    }
+
     /// The (dof, coefficient) pairs.
     pub fn entries(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
         self.dofs[..self.len].iter().copied().zip(self.coeffs[..self.len].iter().copied())
@@ -64,6 +69,9 @@ pub trait Link: std::fmt::Debug + Send {
     fn name(&self) -> &str;
     /// The constraint at these positions.
     fn constraint(&self, input: &LinkInput) -> Constraint;
+    /// Every DOF the link reads or acts on: its gap and its rows use these entries of q only,
+    /// so the stepper keeps them physical (docs/numerics.md, "Free flight in modal coordinates").
+    fn dofs(&self) -> Vec<usize>;
 
     /// Only the gap at these positions (`None`: an always-active law); a cheap test before
     /// [`Link::constraint`], which the stepper calls for closed links only.
@@ -108,6 +116,12 @@ impl RingContact {
 impl Link for RingContact {
     fn name(&self) -> &str {
         &self.name
+    }
+
+    fn dofs(&self) -> Vec<usize> {
+        let mut dofs = vec![self.rotor.0, self.rotor.1];
+        dofs.extend(self.ring.iter().flat_map(|&(x, y)| [x, y]));
+        dofs
     }
 
     fn gap(&self, input: &LinkInput) -> Option<f64> {
@@ -163,6 +177,12 @@ impl Link for LinearContact {
         &self.name
     }
 
+    fn dofs(&self) -> Vec<usize> {
+        let mut dofs = self.normal.dofs().to_vec();
+        dofs.extend(self.tangent.iter().flat_map(|(row, _)| row.dofs().iter().copied()));
+        dofs
+    }
+
     fn gap(&self, input: &LinkInput) -> Option<f64> {
         Some(self.normal.dot(input.q) + self.gap_offset)
     }
@@ -200,6 +220,10 @@ pub struct LinearFriction {
 impl Link for LinearFriction {
     fn name(&self) -> &str {
         &self.name
+    }
+
+    fn dofs(&self) -> Vec<usize> {
+        self.row.dofs().to_vec()
     }
 
     fn gap(&self, _input: &LinkInput) -> Option<f64> {

@@ -23,7 +23,7 @@ use crate::linalg::block_diagonal;
 use crate::rotor::reduction::ReductionError;
 use crate::rotor::{dof, Disc, ReducedRotor, RotorDefinition, RotorError, RotorModel};
 use crate::scenario::Scenario;
-use crate::timestepping::{Excitation, LinearSystem, MoreauJean, StepError};
+use crate::timestepping::{Excitation, LinearSystem, MoreauJean, PositionMap, StepError};
 
 /// Why the rig could not be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -76,8 +76,9 @@ pub struct Rig {
     rotor_dofs: (usize, usize),
     /// Plant DOF of the ring centre (x, y).
     ring_dofs: (usize, usize),
-    /// Rows: u and v of every free node translation; columns: plant DOFs.
-    node_translations: DMatrix<f64>,
+    /// Rows: u and v of every free node translation; columns: plant DOFs (composed with the
+    /// integrator's modal coordinates).
+    node_translations: PositionMap,
     /// Scratch for the node translations.
     translations: Vec<f64>,
     /// Plant steps N per controller period.
@@ -88,6 +89,8 @@ pub struct Rig {
     actuator: Option<ActuatorParameters>,
     /// The coil currents and the command they follow.
     coils: Coils,
+    /// The amplifier lag e^{−Δt/τ_i} over half a plant step and over a whole one [-].
+    lag: [f64; 2],
 }
 
 /// What one plant step produced.
@@ -249,24 +252,26 @@ impl Rig {
                 Some(a.magnets)
             }
         };
-        let integrator = MoreauJean::new(
+        let integrator = MoreauJean::with_forces(
             p.time_stepping,
             linear_system(p, &reduced),
             vec![unbalance(p, &rotor, &reduced, n)?],
             links,
             p.spin.clone(),
+            &[ring_dofs.0, ring_dofs.1],
         )?;
         let node_translations = node_translation_map(&p.rotor, &rotor, &reduced, n);
         Ok(Self {
+            translations: vec![0.0; node_translations.nrows()],
+            node_translations: integrator.position_map(&node_translations),
             integrator,
             rotor,
-            translations: vec![0.0; node_translations.nrows()],
             reduced,
             rotor_dofs,
             ring_dofs,
-            node_translations,
             steps_per_period: steps as u64,
             dt_controller: p.dt_controller,
+            lag: actuator.map_or([1.0, 1.0], |a| [a.lag(0.5 * dt), a.lag(dt)]),
             actuator,
             coils: Coils::default(),
         })
@@ -308,13 +313,10 @@ impl Rig {
     pub fn actuator_force(&self) -> [f64; 2] {
         match self.actuator {
             None => [0.0, 0.0],
-            Some(act) => {
-                let q = self.integrator.q();
-                [
-                    act.force(self.coils.current[0], q[self.ring_dofs.0]),
-                    act.force(self.coils.current[1], q[self.ring_dofs.1]),
-                ]
-            }
+            Some(act) => [
+                act.force(self.coils.current[0], self.integrator.position(self.ring_dofs.0)),
+                act.force(self.coils.current[1], self.integrator.position(self.ring_dofs.1)),
+            ],
         }
     }
 
@@ -343,23 +345,23 @@ impl Rig {
     /// the step's midpoint position and midpoint coil current; the currents then advance exactly
     /// over the step.
     pub fn step(&mut self) -> Result<StepResult, StepError> {
-        let dt = self.integrator.parameters().dt;
         let (ring_x, ring_y) = self.ring_dofs;
         let iterations_before = self.integrator.statistics().iterations;
         match self.actuator {
             None => self.integrator.step()?,
             Some(act) => {
                 let coils = &mut self.coils;
+                let [half, full] = self.lag;
                 let mid = [
-                    act.advance_current(coils.current[0], coils.command[0], 0.5 * dt),
-                    act.advance_current(coils.current[1], coils.command[1], 0.5 * dt),
+                    act.advance_current_by(coils.current[0], coils.command[0], half),
+                    act.advance_current_by(coils.current[1], coils.command[1], half),
                 ];
                 self.integrator.step_with(&mut |_, q, _, out| {
                     out.push((ring_x, act.force(mid[0], q[ring_x])));
                     out.push((ring_y, act.force(mid[1], q[ring_y])));
                 })?;
                 for axis in 0..2 {
-                    coils.current[axis] = act.advance_current(coils.current[axis], coils.command[axis], dt);
+                    coils.current[axis] = act.advance_current_by(coils.current[axis], coils.command[axis], full);
                 }
             }
         }
@@ -390,15 +392,15 @@ impl Rig {
     /// The sensor frame of period k at the current state, stamped t_k = k·ΔtC (docs/protocol.md:
     /// never accumulated). The encoder angle is read at the integrator's own time.
     pub fn sensor_frame(&self, k: u64) -> SensorFrame {
-        let q = self.integrator.q();
+        let q = |dof| self.integrator.position(dof);
         let t = k as f64 * self.dt_controller;
         SensorFrame {
             k,
             t,
-            rotor_x: q[self.rotor_dofs.0],
-            rotor_y: q[self.rotor_dofs.1],
-            ring_x: q[self.ring_dofs.0],
-            ring_y: q[self.ring_dofs.1],
+            rotor_x: q(self.rotor_dofs.0),
+            rotor_y: q(self.rotor_dofs.1),
+            ring_x: q(self.ring_dofs.0),
+            ring_y: q(self.ring_dofs.1),
             encoder_angle: self.integrator.spin().angle(self.integrator.time()),
         }
     }
@@ -414,8 +416,7 @@ impl Rig {
 
     /// Largest lateral deflection |r| over the shaft's nodes at the current state [m].
     pub fn largest_deflection(&mut self) -> f64 {
-        self.translations.fill(0.0);
-        crate::linalg::gemv_acc(&mut self.translations, &self.node_translations, self.integrator.q());
+        self.integrator.positions_through(&self.node_translations, &mut self.translations);
         self.translations.chunks_exact(2).map(|p| p[0].hypot(p[1])).fold(0.0, f64::max)
     }
 }

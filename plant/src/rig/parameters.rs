@@ -174,6 +174,7 @@ pub fn time_stepping_parameters(s: &Scenario) -> TimeSteppingParameters {
         gap_tolerance: s.solver.gap_tolerance,
         projection: s.solver.projection,
         spin_tolerance: s.solver.spin_tolerance,
+        free_flight: s.solver.free_flight,
         solver: SolverParameters {
             velocity_tolerance: s.solver.velocity_tolerance,
             impulse_tolerance: s.solver.impulse_tolerance,

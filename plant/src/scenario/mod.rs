@@ -327,6 +327,9 @@ pub struct Solver {
     /// With a speed profile, the step operators are rebuilt when Ω has moved by more than this
     /// [rad/s] (default 1e-2; 0 rebuilds at every change).
     pub spin_tolerance: f64,
+    /// The free-flight map: `"modal"` (default; O(n) per step at a constant spin) or `"dense"`
+    /// (the reference; docs/numerics.md, "Free flight in modal coordinates").
+    pub free_flight: crate::timestepping::FreeFlight,
 }
 
 /// Kind of rotor model reduction.
@@ -466,6 +469,7 @@ impl Default for Solver {
             r_factor: t.solver.r_factor,
             projection: t.projection,
             spin_tolerance: t.spin_tolerance,
+            free_flight: t.free_flight,
         }
     }
 }

@@ -5,11 +5,19 @@
 //! Between contacts the scheme is the implicit midpoint rule on
 //! M q̈ + (C + Ω G) q̇ + K q = f(t): A-stable, so the shaft's 59 kHz FE modes do not limit ΔtS.
 
+use std::cell::OnceCell;
+
 use nalgebra::{DMatrix, DVector};
 
 use crate::contact::{ActiveLaw, DelassusProblem, Link, LinkInput, SolverParameters, SparseRow};
 use crate::linalg::gemv_acc;
 use crate::spin::SpinSchedule;
+
+mod free_flight;
+mod modal;
+
+use free_flight::{coupled_blocks, BlockOperators, ModalBlock};
+pub use free_flight::{FreeFlight, MODAL_MAX_DOFS, MODAL_MIN_DOFS};
 
 /// M q̈ + (C + Ω G) q̇ + K q = f: the linear part of the plant, all n × n.
 #[derive(Debug, Clone)]
@@ -116,6 +124,8 @@ pub struct TimeSteppingParameters {
     pub spin_tolerance: f64,
     /// Prox solver settings.
     pub solver: SolverParameters,
+    /// How the free-flight map is evaluated (default [`FreeFlight::Modal`]).
+    pub free_flight: FreeFlight,
 }
 
 impl Default for TimeSteppingParameters {
@@ -126,6 +136,7 @@ impl Default for TimeSteppingParameters {
             projection: true,
             spin_tolerance: 1e-2,
             solver: SolverParameters::default(),
+            free_flight: FreeFlight::default(),
         }
     }
 }
@@ -198,6 +209,15 @@ struct Operators {
     input_response: Vec<DVector<f64>>,
 }
 
+/// A linear map of the positions, composed with the modal blocks ([`MoreauJean::position_map`]).
+#[derive(Debug, Clone)]
+pub struct PositionMap {
+    /// C over the dense DOFs (all DOFs without modal blocks).
+    dense: DMatrix<f64>,
+    /// Per modal block, C composed with its reconstruction.
+    modal: Vec<DMatrix<f64>>,
+}
+
 /// Per-link results of the last step.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct LinkImpulse {
@@ -217,8 +237,22 @@ pub struct MoreauJean {
     spin: SpinSchedule,
     ops: Operators,
     mass_inv: DMatrix<f64>,
+    /// Physical q and u: every entry of a dense DOF, the read DOFs of a modal block (the
+    /// others are NaN, their state is the block's).
     q: Vec<f64>,
     u: Vec<f64>,
+    /// Blocks kept in modal coordinates.
+    modal: Vec<ModalBlock>,
+    /// DOFs outside modal blocks, ascending.
+    dense: Vec<usize>,
+    /// The free-flight map of the dense DOFs alone (p × 2p), when there are modal blocks.
+    dense_map: Option<DMatrix<f64>>,
+    /// Δt S⁻¹ b of each excitation column on the dense DOFs, in `dense` order.
+    dense_input: Vec<Vec<f64>>,
+    /// Dense DOFs and the read DOFs of the modal blocks, ascending: the entries a step updates.
+    live: Vec<usize>,
+    /// The full (q, u), rebuilt from the modal state on first request after a step.
+    full: OnceCell<(Vec<f64>, Vec<f64>)>,
     t0: f64,
     step: u64,
     stats: Statistics,
@@ -233,6 +267,10 @@ pub struct MoreauJean {
     rheonomic: Vec<f64>,
     s_inv_w: Vec<f64>,
     problem: DelassusProblem,
+    dense_qu: Vec<f64>,
+    dense_u_free: Vec<f64>,
+    /// (W Λ)_d summed over the rows before a modal block takes it [N s].
+    generalised_impulse: Vec<f64>,
 }
 
 impl MoreauJean {
@@ -244,14 +282,43 @@ impl MoreauJean {
         links: Vec<Box<dyn Link>>,
         spin: SpinSchedule,
     ) -> Result<Self, StepError> {
+        Self::with_forces(params, system, excitations, links, spin, &[])
+    }
+
+    /// An integrator at rest at t0 = 0 whose smooth forces ([`Self::step_with`]) act on and read
+    /// `force_dofs` only: those stay physical in a modal block, as the links' DOFs do.
+    pub fn with_forces(
+        params: TimeSteppingParameters,
+        system: LinearSystem,
+        excitations: Vec<Excitation>,
+        links: Vec<Box<dyn Link>>,
+        spin: SpinSchedule,
+        force_dofs: &[usize],
+    ) -> Result<Self, StepError> {
         let n = system.dofs();
         let mass_inv = system.mass.clone().cholesky().ok_or(StepError::MassNotDefinite)?.inverse();
         let omega = spin.omega(0.5 * params.dt);
         let ops = build_operators(&system, &excitations, params.dt, omega)?;
+        let mut read: Vec<usize> = links.iter().flat_map(|l| l.dofs()).chain(force_dofs.iter().copied()).collect();
+        read.sort_unstable();
+        read.dedup();
+        let modal = match (params.free_flight, &spin) {
+            (FreeFlight::Modal, SpinSchedule::Constant(_)) => modal_blocks(&system, &ops, &mass_inv, params.dt, &read),
+            _ => Vec::new(),
+        };
+        let in_modal = |d: usize| modal.iter().any(|b| b.dofs.binary_search(&d).is_ok());
+        let dense: Vec<usize> = (0..n).filter(|&d| !in_modal(d)).collect();
+        let live: Vec<usize> = (0..n).filter(|&d| !in_modal(d) || read.binary_search(&d).is_ok()).collect();
+        let dense_map = (!modal.is_empty()).then(|| {
+            let p = dense.len();
+            DMatrix::from_fn(p, 2 * p, |i, j| ops.free_map[(dense[i], if j < p { dense[j] } else { n + dense[j - p] })])
+        });
+        let dense_input = ops.input_response.iter().map(|r| dense.iter().map(|&d| r[d]).collect()).collect();
         let max_rows = 2 * links.len();
         let mut problem = DelassusProblem::default();
         problem.reset(max_rows);
-        Ok(Self {
+        let p = dense.len();
+        let mut integrator = Self {
             params,
             excitations,
             spin,
@@ -259,6 +326,12 @@ impl MoreauJean {
             mass_inv,
             q: vec![0.0; n],
             u: vec![0.0; n],
+            modal,
+            dense,
+            dense_map,
+            dense_input,
+            live,
+            full: OnceCell::new(),
             t0: 0.0,
             step: 0,
             stats: Statistics::default(),
@@ -274,15 +347,44 @@ impl MoreauJean {
             problem,
             links,
             system,
-        })
+            dense_qu: vec![0.0; 2 * p],
+            dense_u_free: vec![0.0; p],
+            generalised_impulse: vec![0.0; n],
+        };
+        integrator.set_state(0.0, &vec![0.0; n], &vec![0.0; n]);
+        Ok(integrator)
     }
 
     /// Sets the state (q, u) at time `t`; the step counter restarts at 0 from there.
     pub fn set_state(&mut self, t: f64, q: &[f64], u: &[f64]) {
         self.q.copy_from_slice(q);
         self.u.copy_from_slice(u);
+        for b in &mut self.modal {
+            b.set_state(q, u);
+        }
+        self.forget_unread();
         self.t0 = t;
         self.step = 0;
+    }
+
+    /// NaN in the entries of q and u that the modal blocks hold: a read of one is loud.
+    fn forget_unread(&mut self) {
+        self.full.take();
+        if self.modal.is_empty() {
+            return;
+        }
+        let mut live = self.live.iter().peekable();
+        for d in 0..self.q.len() {
+            if live.next_if_eq(&&d).is_none() {
+                self.q[d] = f64::NAN;
+                self.u[d] = f64::NAN;
+            }
+        }
+    }
+
+    /// The blocks kept in modal coordinates: (DOFs, modal coordinates, residual, condition).
+    pub fn modal_blocks(&self) -> Vec<(usize, usize, f64, f64)> {
+        self.modal.iter().map(|b| (b.dofs.len(), b.modes(), b.residual, b.condition)).collect()
     }
 
     /// Current time t_n = t0 + n·Δt [s] (never accumulated).
@@ -295,14 +397,61 @@ impl MoreauJean {
         self.step
     }
 
-    /// Generalised positions q.
+    /// Generalised positions q (rebuilt from the modal coordinates where a block has them).
     pub fn q(&self) -> &[f64] {
-        &self.q
+        if self.modal.is_empty() {
+            return &self.q;
+        }
+        &self.full_state().0
     }
 
-    /// Generalised velocities u.
+    /// Generalised velocities u (rebuilt from the modal coordinates where a block has them).
     pub fn u(&self) -> &[f64] {
-        &self.u
+        if self.modal.is_empty() {
+            return &self.u;
+        }
+        &self.full_state().1
+    }
+
+    /// q of one DOF at the current state: one row of the reconstruction, not all of [`Self::q`].
+    pub fn position(&self, dof: usize) -> f64 {
+        self.modal.iter().find_map(|b| b.position(dof)).unwrap_or(self.q[dof])
+    }
+
+    /// A linear map y = C q of the positions (C over all plant DOFs), composed once with the
+    /// modal blocks' reconstruction; evaluate it with [`Self::positions_through`].
+    pub fn position_map(&self, c: &DMatrix<f64>) -> PositionMap {
+        if self.modal.is_empty() {
+            return PositionMap { dense: c.clone(), modal: Vec::new() };
+        }
+        PositionMap {
+            dense: DMatrix::from_fn(c.nrows(), self.dense.len(), |i, j| c[(i, self.dense[j])]),
+            modal: self.modal.iter().map(|b| b.compose(c)).collect(),
+        }
+    }
+
+    /// y = C q at the current state for a map from [`Self::position_map`] of this integrator.
+    pub fn positions_through(&self, map: &PositionMap, y: &mut [f64]) {
+        y.fill(0.0);
+        if self.modal.is_empty() {
+            gemv_acc(y, &map.dense, &self.q);
+            return;
+        }
+        let q: Vec<f64> = self.dense.iter().map(|&d| self.q[d]).collect();
+        gemv_acc(y, &map.dense, &q);
+        for (b, rows) in self.modal.iter().zip(&map.modal) {
+            b.apply(rows, y);
+        }
+    }
+
+    fn full_state(&self) -> &(Vec<f64>, Vec<f64>) {
+        self.full.get_or_init(|| {
+            let (mut q, mut u) = (self.q.clone(), self.u.clone());
+            for b in &self.modal {
+                b.reconstruct(&mut q, &mut u);
+            }
+            (q, u)
+        })
     }
 
     /// The linear system.
@@ -349,29 +498,33 @@ impl MoreauJean {
         let t_m = t_n + 0.5 * dt;
         let omega = self.spin.omega(t_m);
         if (omega - self.ops.omega).abs() > self.params.spin_tolerance {
+            // Modal blocks exist under a constant spin only, so only the dense map is rebuilt.
             self.ops = build_operators(&self.system, &self.excitations, dt, omega)?;
         }
-        // 1. Midpoint positions.
-        for i in 0..n {
+        self.full.take();
+        // 1. Midpoint positions (a modal block gives q_n, u_n of its read DOFs first).
+        for b in &self.modal {
+            b.read(&mut self.q, &mut self.u);
+        }
+        for &i in &self.live {
             self.qu[i] = self.q[i] + 0.5 * dt * self.u[i];
             self.qu[n + i] = self.u[i];
         }
         // 2. Free velocities with the linear forces implicit.
-        self.u_free.copy_from_slice(&self.u);
-        gemv_acc(&mut self.u_free, &self.ops.free_map, &self.qu);
+        self.free_flight();
         let phi = self.spin.angle(t_m);
         let mut k = 0;
-        for e in &self.excitations {
-            match e {
+        for e in 0..self.excitations.len() {
+            match self.excitations[e] {
                 Excitation::Constant(_) => {
-                    axpy(&mut self.u_free, 1.0, &self.ops.input_response[k]);
+                    self.excite(k, 1.0);
                     k += 1;
                 }
                 Excitation::Rotating { amplitude, phase, t_on, .. } => {
-                    if t_m >= *t_on {
+                    if t_m >= t_on {
                         let (fx, fy) = amplitude.force(phi + phase, omega, self.spin.acceleration(t_m));
-                        axpy(&mut self.u_free, fx, &self.ops.input_response[k]);
-                        axpy(&mut self.u_free, fy, &self.ops.input_response[k + 1]);
+                        self.excite(k, fx);
+                        self.excite(k + 1, fy);
                     }
                     k += 2;
                 }
@@ -379,20 +532,41 @@ impl MoreauJean {
         }
         self.nonlinear.clear();
         forces(t_m, &self.qu[..n], &self.u, &mut self.nonlinear);
-        for &(d, f) in &self.nonlinear {
-            axpy_slice(&mut self.u_free, dt * f, &self.ops.s_inv.as_slice()[d * n..(d + 1) * n]);
+        for f in 0..self.nonlinear.len() {
+            let (d, force) = self.nonlinear[f];
+            self.impulse(d, dt * force);
+        }
+        for b in &self.modal {
+            b.read_velocity(&mut self.u_free);
         }
         // 3.–4. Active set at the midpoint, Delassus problem, prox solver.
         self.solve_laws(omega, t_n)?;
         // 5. New velocities and positions.
-        self.u.copy_from_slice(&self.u_free);
+        for &i in &self.live {
+            self.u[i] = self.u_free[i];
+        }
         for r in 0..self.rows.len() {
             let lambda = self.problem.impulse[r];
             if lambda != 0.0 {
-                axpy_slice(&mut self.u, lambda, &self.s_inv_w[r * n..(r + 1) * n]);
+                for &i in &self.live {
+                    self.u[i] += lambda * self.s_inv_w[r * n + i];
+                }
+                for (d, c) in self.rows[r].entries() {
+                    self.generalised_impulse[d] += lambda * c;
+                }
             }
         }
-        for i in 0..n {
+        // W Λ on each modal block's read DOFs, one input each.
+        for b in &mut self.modal {
+            for j in 0..b.read_dofs().len() {
+                let d = b.read_dofs()[j];
+                let p = std::mem::take(&mut self.generalised_impulse[d]);
+                if p != 0.0 {
+                    b.impulse(d, p);
+                }
+            }
+        }
+        for &i in &self.live {
             self.q[i] = self.qu[i] + 0.5 * dt * self.u[i];
         }
         // 6. Drift projection onto g_N ≥ 0.
@@ -401,10 +575,69 @@ impl MoreauJean {
         }
         self.step += 1;
         self.stats.steps += 1;
-        if !self.q.iter().chain(&self.u).all(|x| x.is_finite()) {
+        let finite = self.live.iter().all(|&i| self.q[i].is_finite() && self.u[i].is_finite());
+        if !(finite && self.modal.iter().all(ModalBlock::is_finite)) {
             return Err(StepError::NotFinite { time: self.time(), step: self.step });
         }
         Ok(())
+    }
+
+    /// u_free = u_n + P [q_M; u_n] on the dense DOFs; Λ w on the modal blocks.
+    fn free_flight(&mut self) {
+        match &self.dense_map {
+            None => {
+                self.u_free.copy_from_slice(&self.u);
+                gemv_acc(&mut self.u_free, &self.ops.free_map, &self.qu);
+            }
+            Some(map) => {
+                let (n, p) = (self.q.len(), self.dense.len());
+                for (j, &d) in self.dense.iter().enumerate() {
+                    self.dense_qu[j] = self.qu[d];
+                    self.dense_qu[p + j] = self.qu[n + d];
+                    self.dense_u_free[j] = self.u[d];
+                }
+                gemv_acc(&mut self.dense_u_free, map, &self.dense_qu);
+                for (j, &d) in self.dense.iter().enumerate() {
+                    self.u_free[d] = self.dense_u_free[j];
+                }
+            }
+        }
+        for b in &mut self.modal {
+            b.advance();
+        }
+    }
+
+    /// Adds excitation column `k` with this amplitude: Δt S⁻¹ b of the column into u_free.
+    fn excite(&mut self, k: usize, amplitude: f64) {
+        if self.dense_map.is_none() {
+            axpy(&mut self.u_free, amplitude, &self.ops.input_response[k]);
+        } else {
+            for (j, &d) in self.dense.iter().enumerate() {
+                self.u_free[d] += amplitude * self.dense_input[k][j];
+            }
+        }
+        for b in &mut self.modal {
+            b.excite(k, amplitude);
+        }
+    }
+
+    /// Adds S⁻¹ e_d p for a generalised impulse p [N s] on DOF d before the laws are solved.
+    fn impulse(&mut self, d: usize, p: f64) {
+        let n = self.q.len();
+        let column = &self.ops.s_inv.as_slice()[d * n..(d + 1) * n];
+        if self.dense_map.is_none() {
+            axpy_slice(&mut self.u_free, p, column);
+            return;
+        }
+        for &i in &self.dense {
+            self.u_free[i] += p * column[i];
+        }
+        // A DOF belongs to one block at most.
+        let taken = self.modal.iter_mut().any(|b| b.impulse(d, p));
+        assert!(
+            taken || self.dense.binary_search(&d).is_ok(),
+            "a smooth force on DOF {d}, which MoreauJean::with_forces was not told of"
+        );
     }
 
     fn solve_laws(&mut self, omega: f64, t_n: f64) -> Result<(), StepError> {
@@ -434,12 +667,23 @@ impl MoreauJean {
         }
         self.stats.steps_with_laws += 1;
         self.problem.reset(m);
-        // S⁻¹ w for each row, then G and b.
+        // S⁻¹ w for each row (on the DOFs a step updates), then G and b.
         for (r, row) in self.rows.iter().enumerate() {
             let out = &mut self.s_inv_w[r * n..(r + 1) * n];
-            out.fill(0.0);
+            if self.dense_map.is_none() {
+                out.fill(0.0);
+            } else {
+                self.live.iter().for_each(|&i| out[i] = 0.0);
+            }
             for (d, c) in row.entries() {
-                axpy_slice(out, c, &self.ops.s_inv.as_slice()[d * n..(d + 1) * n]);
+                let column = &self.ops.s_inv.as_slice()[d * n..(d + 1) * n];
+                if self.dense_map.is_none() {
+                    axpy_slice(out, c, column);
+                } else {
+                    for &i in &self.live {
+                        out[i] += c * column[i];
+                    }
+                }
             }
         }
         for (i, row) in self.rows.iter().enumerate() {
@@ -495,13 +739,24 @@ impl MoreauJean {
                     continue;
                 };
                 let w = link.constraint(&input).rows[0];
-                // M⁻¹ w into u_free (free again after step 5).
-                self.u_free.fill(0.0);
+                // M⁻¹ w into u_free (free again after step 5), on the DOFs a step updates.
+                self.live.iter().for_each(|&i| self.u_free[i] = 0.0);
                 for (d, coeff) in w.entries() {
-                    axpy_slice(&mut self.u_free, coeff, &self.mass_inv.as_slice()[d * n..(d + 1) * n]);
+                    let column = &self.mass_inv.as_slice()[d * n..(d + 1) * n];
+                    for &i in &self.live {
+                        self.u_free[i] += coeff * column[i];
+                    }
                 }
                 let weight = w.dot(&self.u_free);
-                axpy_slice(&mut self.q, -gap / weight, &self.u_free);
+                let scale = -gap / weight;
+                for &i in &self.live {
+                    self.q[i] += scale * self.u_free[i];
+                }
+                for (d, coeff) in w.entries() {
+                    for b in &mut self.modal {
+                        b.shift(d, scale * coeff);
+                    }
+                }
                 any = true;
             }
             if !any {
@@ -551,4 +806,32 @@ fn build_operators(
         }
     }
     Ok(Operators { omega, s_inv, free_map, input_response })
+}
+
+/// The blocks of coupled DOFs with between [`MODAL_MIN_DOFS`] and [`MODAL_MAX_DOFS`] DOFs whose
+/// step map diagonalises cleanly, in modal coordinates; `read` are the DOFs links and forces use.
+fn modal_blocks(
+    system: &LinearSystem,
+    ops: &Operators,
+    mass_inv: &DMatrix<f64>,
+    dt: f64,
+    read: &[usize],
+) -> Vec<ModalBlock> {
+    let blocks = coupled_blocks(&[&system.mass, &system.damping, &system.gyroscopic, &system.stiffness]);
+    blocks
+        .iter()
+        .filter(|dofs| (MODAL_MIN_DOFS..=MODAL_MAX_DOFS).contains(&dofs.len()))
+        .filter_map(|dofs| {
+            let read: Vec<usize> = read.iter().copied().filter(|d| dofs.binary_search(d).is_ok()).collect();
+            ModalBlock::new(&BlockOperators {
+                dofs,
+                read: &read,
+                free_map: &ops.free_map,
+                s_inv: &ops.s_inv,
+                mass_inv,
+                excitation: &ops.input_response,
+                dt,
+            })
+        })
+        .collect()
 }

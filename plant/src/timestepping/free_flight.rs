@@ -1,0 +1,332 @@
+//! The free-flight map of a block of coupled DOFs in its modal coordinates (docs/numerics.md,
+//! "Free flight in modal coordinates"). The block's state (q, u) lives as modal coordinates.
+//! The physical values are rebuilt only at the DOFs a link or a force reads, and in full on request.
+
+use nalgebra::{Complex, DMatrix, DVector};
+
+use super::modal::ModalForm;
+use crate::linalg::gemv_acc;
+
+type C64 = Complex<f64>;
+
+/// How the free-flight map u_free = u_n + P [q_M; u_n] + Δt S⁻¹ f is evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FreeFlight {
+    /// Each block of [`MODAL_MIN_DOFS`] to [`MODAL_MAX_DOFS`] coupled DOFs in its modal
+    /// coordinates when the spin is constant: O(n) per step. A block whose map does not
+    /// diagonalise cleanly ([`ModalForm::new`]) keeps the dense map, as does every block under a
+    /// speed profile.
+    #[default]
+    Modal,
+    /// The dense n × 2n map in physical coordinates: O(n²) per step, the reference.
+    Dense,
+}
+
+/// Blocks smaller than this keep the dense map: it costs no more than their modal coordinates.
+pub const MODAL_MIN_DOFS: usize = 5;
+/// Blocks larger than this keep the dense map: the Schur form and the inverse iteration of the
+/// 2n × 2n step map cost O(n⁴) when the rig is built (seconds at this size).
+pub const MODAL_MAX_DOFS: usize = 140;
+
+/// The DOFs of each block of the system: DOFs joined by a nonzero entry of M, C, G or K, each
+/// block ascending, blocks ordered by their first DOF.
+pub fn coupled_blocks(matrices: &[&DMatrix<f64>]) -> Vec<Vec<usize>> {
+    fn find(root: &mut [usize], mut i: usize) -> usize {
+        while root[i] != i {
+            root[i] = root[root[i]];
+            i = root[i];
+        }
+        i
+    }
+    let n = matrices[0].nrows();
+    let mut root: Vec<usize> = (0..n).collect();
+    for m in matrices {
+        for j in 0..n {
+            for i in 0..n {
+                if m[(i, j)] != 0.0 {
+                    let (a, b) = (find(&mut root, i), find(&mut root, j));
+                    root[a.max(b)] = a.min(b);
+                }
+            }
+        }
+    }
+    let mut blocks: Vec<Vec<usize>> = Vec::new();
+    let mut block_of = vec![usize::MAX; n];
+    for i in 0..n {
+        let r = find(&mut root, i);
+        if block_of[r] == usize::MAX {
+            block_of[r] = blocks.len();
+            blocks.push(Vec::new());
+        }
+        blocks[block_of[r]].push(i);
+    }
+    blocks
+}
+
+/// An input's coefficients over the modal coordinates, interleaved as the state is: (Re, Im) per mode.
+fn input(values: impl Iterator<Item = C64>) -> Vec<f64> {
+    values.flat_map(|z| [z.re, z.im]).collect()
+}
+
+/// An output's coefficients interleaved against the state: Re(c w) = Re c · ξ − Im c · η.
+fn output(values: impl Iterator<Item = C64>) -> Vec<f64> {
+    values.flat_map(|z| [z.re, -z.im]).collect()
+}
+
+/// Σ a_j b_j in four interleaved partial sums, combined as (s0 + s1) + (s2 + s3) + tail: a fixed
+/// order of the code's own, with four independent chains of additions instead of one.
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut s = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).fold(0.0, |t, (x, y)| t + x * y);
+    for (x, y) in ca.zip(cb) {
+        s[0] += x[0] * y[0];
+        s[1] += x[1] * y[1];
+        s[2] += x[2] * y[2];
+        s[3] += x[3] * y[3];
+    }
+    (s[0] + s[1]) + (s[2] + s[3]) + tail
+}
+
+/// y ← y + a x.
+#[inline]
+fn add(y: &mut [f64], a: f64, x: &[f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += a * xi;
+    }
+}
+
+/// Rows as a matrix, for [`gemv_acc`].
+fn rows_matrix(rows: &[&[f64]], columns: usize) -> DMatrix<f64> {
+    DMatrix::from_fn(rows.len(), columns, |i, j| rows[i][j])
+}
+
+/// What a block's map is built from: the dense operators, of which the block takes its slices.
+pub struct BlockOperators<'a> {
+    /// The block's DOFs, ascending.
+    pub dofs: &'a [usize],
+    /// The DOFs of the block that links or forces read, ascending.
+    pub read: &'a [usize],
+    /// The full free-flight map P (n × 2n).
+    pub free_map: &'a DMatrix<f64>,
+    /// S⁻¹ (n × n).
+    pub s_inv: &'a DMatrix<f64>,
+    /// M⁻¹ (n × n).
+    pub mass_inv: &'a DMatrix<f64>,
+    /// Δt S⁻¹ b of each excitation column (n each).
+    pub excitation: &'a [DVector<f64>],
+    /// Δt [s].
+    pub dt: f64,
+}
+
+/// One block's modal state w_k = ξ_k + i η_k with its inputs and outputs.
+#[derive(Debug, Clone)]
+pub struct ModalBlock {
+    /// Plant DOFs of the block, ascending.
+    pub dofs: Vec<usize>,
+    /// λ_k interleaved: (Re λ, Im λ) per mode.
+    lambda: Vec<f64>,
+    /// The modal coordinates interleaved: (ξ_k, η_k) per mode (η ≡ 0 for a real mode).
+    state: Vec<f64>,
+    /// Im λ = 0: a real mode, whose η stays zero.
+    real: Vec<bool>,
+    /// Rows of V⁻¹: z-space (q of the block's DOFs, then u) to modal coordinates.
+    rows: DMatrix<C64>,
+    /// Reconstruction of each z entry (q of the block's DOFs, then u), interleaved against the state.
+    outputs: Vec<Vec<f64>>,
+    /// Response to each excitation column's amplitude (its Δt S⁻¹ b enters u, Δt/2 of it q).
+    excitation: Vec<Vec<f64>>,
+    /// Response to a generalised impulse on each read DOF (S⁻¹ e_d into u, Δt/2 of it into q).
+    impulse: Vec<(usize, Vec<f64>)>,
+    /// Response to a position shift M⁻¹ e_d on each read DOF (the drift projection).
+    shift: Vec<(usize, Vec<f64>)>,
+    /// The read DOFs, each with its position in `dofs`.
+    read: Vec<(usize, usize)>,
+    /// The read DOFs alone.
+    read_list: Vec<usize>,
+    /// ‖A − V Λ V⁻¹‖_max / ‖A‖_max of the decomposition.
+    pub residual: f64,
+    /// N ‖V‖ ‖V⁻¹‖ of the decomposition.
+    pub condition: f64,
+}
+
+impl ModalBlock {
+    /// The block's one-step map in modal coordinates; `None` if it does not diagonalise cleanly.
+    pub fn new(ops: &BlockOperators) -> Option<Self> {
+        let (dofs, n, m, h) = (ops.dofs, ops.s_inv.nrows(), ops.dofs.len(), ops.dt);
+        let pq = DMatrix::from_fn(m, m, |i, j| ops.free_map[(dofs[i], dofs[j])]);
+        let pu = DMatrix::from_fn(m, m, |i, j| ops.free_map[(dofs[i], n + dofs[j])]);
+        let eye = DMatrix::<f64>::identity(m, m);
+        // u⁺ = Pq q + (I + Pu + Δt/2 Pq) u;  q⁺ = q_M + Δt/2 u⁺ with q_M = q + Δt/2 u.
+        // Balanced as z̃ = (q, Δt u), so that the decomposition's tolerance means the same for
+        // every entry.
+        let uu = &eye + &pu + &pq * (0.5 * h);
+        let mut balanced = DMatrix::zeros(2 * m, 2 * m);
+        balanced.view_mut((0, 0), (m, m)).copy_from(&(&eye + &pq * (0.5 * h)));
+        balanced.view_mut((0, m), (m, m)).copy_from(&((&eye + &uu) * 0.5));
+        balanced.view_mut((m, 0), (m, m)).copy_from(&(&pq * h));
+        balanced.view_mut((m, m), (m, m)).copy_from(&uu);
+        let mut form = ModalForm::new(&balanced)?;
+        let modes = form.modes();
+        form.rows.view_mut((0, m), (modes, m)).iter_mut().for_each(|z| *z *= h);
+        form.columns.view_mut((m, 0), (m, modes)).iter_mut().for_each(|z| *z /= h);
+        let project = |z: DVector<f64>| {
+            input((0..modes).map(|k| {
+                let w: C64 = form.rows.row(k).iter().zip(z.iter()).map(|(r, &x)| r * x).sum();
+                if form.im[k] == 0.0 {
+                    C64::new(w.re, 0.0)
+                } else {
+                    w
+                }
+            }))
+        };
+        let into_u = |v: DVector<f64>| {
+            let mut z = DVector::zeros(2 * m);
+            z.rows_mut(0, m).copy_from(&(&v * (0.5 * h)));
+            z.rows_mut(m, m).copy_from(&v);
+            z
+        };
+        let column = |mat: &DMatrix<f64>, d: usize| DVector::from_fn(m, |i, _| mat[(dofs[i], d)]);
+        let excitation =
+            ops.excitation.iter().map(|b| project(into_u(DVector::from_fn(m, |i, _| b[dofs[i]])))).collect();
+        let impulse = ops.read.iter().map(|&d| (d, project(into_u(column(ops.s_inv, d))))).collect();
+        let shift = ops
+            .read
+            .iter()
+            .map(|&d| {
+                let mut z = DVector::zeros(2 * m);
+                z.rows_mut(0, m).copy_from(&column(ops.mass_inv, d));
+                (d, project(z))
+            })
+            .collect();
+        let outputs: Vec<Vec<f64>> = (0..2 * m).map(|i| output(form.columns.row(i).iter().copied())).collect();
+        let at: Vec<usize> = ops.read.iter().map(|d| dofs.binary_search(d).expect("a read DOF of the block")).collect();
+        Some(Self {
+            dofs: dofs.to_vec(),
+            lambda: form.re.iter().zip(&form.im).flat_map(|(&re, &im)| [re, im]).collect(),
+            state: vec![0.0; 2 * modes],
+            real: form.im.iter().map(|&im| im == 0.0).collect(),
+            rows: form.rows,
+            outputs,
+            excitation,
+            impulse,
+            shift,
+            read: ops.read.iter().copied().zip(at).collect(),
+            read_list: ops.read.to_vec(),
+            residual: form.residual,
+            condition: form.condition,
+        })
+    }
+
+    /// The DOFs links and forces read, ascending.
+    pub fn read_dofs(&self) -> &[usize] {
+        &self.read_list
+    }
+
+    /// Number of modal coordinates.
+    pub fn modes(&self) -> usize {
+        self.real.len()
+    }
+
+    /// Sets the modal state from the block's physical (q, u), taken from the full vectors.
+    pub fn set_state(&mut self, q: &[f64], u: &[f64]) {
+        let m = self.dofs.len();
+        let z: Vec<f64> = self.dofs.iter().map(|&d| q[d]).chain(self.dofs.iter().map(|&d| u[d])).collect();
+        for k in 0..self.modes() {
+            let w: C64 = (0..2 * m).fold(C64::new(0.0, 0.0), |s, i| s + self.rows[(k, i)] * z[i]);
+            self.state[2 * k] = w.re;
+            self.state[2 * k + 1] = if self.real[k] { 0.0 } else { w.im };
+        }
+    }
+
+    /// q of one of the block's DOFs at the current state, `None` if it is not the block's.
+    pub fn position(&self, dof: usize) -> Option<f64> {
+        self.dofs.binary_search(&dof).ok().map(|i| dot(&self.outputs[i], &self.state))
+    }
+
+    /// The rows of C (over all plant DOFs) composed with the block's position reconstruction:
+    /// Σ_j C_ij q_j over the block's DOFs, one output row per row of C.
+    pub fn compose(&self, c: &DMatrix<f64>) -> DMatrix<f64> {
+        let rows: Vec<Vec<f64>> = (0..c.nrows())
+            .map(|i| {
+                let mut row = vec![0.0; self.state.len()];
+                for (j, &d) in self.dofs.iter().enumerate() {
+                    add(&mut row, c[(i, d)], &self.outputs[j]);
+                }
+                row
+            })
+            .collect();
+        rows_matrix(&rows.iter().map(Vec::as_slice).collect::<Vec<_>>(), self.state.len())
+    }
+
+    /// y += R w for output rows R from [`Self::compose`].
+    pub fn apply(&self, rows: &DMatrix<f64>, y: &mut [f64]) {
+        gemv_acc(y, rows, &self.state);
+    }
+
+    /// q and u of the read DOFs into the full vectors.
+    pub fn read(&self, q: &mut [f64], u: &mut [f64]) {
+        let m = self.dofs.len();
+        for &(d, i) in &self.read {
+            q[d] = dot(&self.outputs[i], &self.state);
+            u[d] = dot(&self.outputs[m + i], &self.state);
+        }
+    }
+
+    /// u of the read DOFs into the full vector.
+    pub fn read_velocity(&self, u: &mut [f64]) {
+        let m = self.dofs.len();
+        for &(d, i) in &self.read {
+            u[d] = dot(&self.outputs[m + i], &self.state);
+        }
+    }
+
+    /// Every DOF's q and u into the full vectors.
+    pub fn reconstruct(&self, q: &mut [f64], u: &mut [f64]) {
+        let m = self.dofs.len();
+        for (i, &d) in self.dofs.iter().enumerate() {
+            q[d] = dot(&self.outputs[i], &self.state);
+            u[d] = dot(&self.outputs[m + i], &self.state);
+        }
+    }
+
+    /// w ← Λ w: the free step of the homogeneous map.
+    #[inline]
+    pub fn advance(&mut self) {
+        for (w, l) in self.state.chunks_exact_mut(2).zip(self.lambda.chunks_exact(2)) {
+            let (x, y) = (w[0], w[1]);
+            w[0] = l[0] * x - l[1] * y;
+            w[1] = l[1] * x + l[0] * y;
+        }
+    }
+
+    /// Adds excitation column `e` with this amplitude.
+    pub fn excite(&mut self, e: usize, amplitude: f64) {
+        add(&mut self.state, amplitude, &self.excitation[e]);
+    }
+
+    /// Adds a generalised impulse p [N s] on read DOF `dof`; false if the block does not read it.
+    pub fn impulse(&mut self, dof: usize, p: f64) -> bool {
+        match self.impulse.iter().find(|(d, _)| *d == dof) {
+            Some((_, c)) => {
+                add(&mut self.state, p, c);
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Shifts the positions by a M⁻¹ e_dof (the projection's Δq share of read DOF `dof`).
+    pub fn shift(&mut self, dof: usize, a: f64) {
+        if let Some((_, c)) = self.shift.iter().find(|(d, _)| *d == dof) {
+            add(&mut self.state, a, c);
+        }
+    }
+
+    /// Whether every modal coordinate is finite.
+    pub fn is_finite(&self) -> bool {
+        self.state.iter().all(|x| x.is_finite())
+    }
+}
