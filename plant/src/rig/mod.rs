@@ -416,7 +416,7 @@ impl Rig {
 
     /// Largest lateral deflection |r| over the shaft's nodes at the current state [m].
     pub fn largest_deflection(&mut self) -> f64 {
-        self.integrator.positions_through(&self.node_translations, &mut self.translations);
+        self.integrator.positions_through(&mut self.node_translations, &mut self.translations);
         self.translations.chunks_exact(2).map(|p| p[0].hypot(p[1])).fold(0.0, f64::max)
     }
 }

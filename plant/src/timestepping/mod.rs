@@ -216,6 +216,8 @@ pub struct PositionMap {
     dense: DMatrix<f64>,
     /// Per modal block, C composed with its reconstruction.
     modal: Vec<DMatrix<f64>>,
+    /// Scratch: q of the dense DOFs.
+    q: Vec<f64>,
 }
 
 /// Per-link results of the last step.
@@ -422,23 +424,26 @@ impl MoreauJean {
     /// modal blocks' reconstruction; evaluate it with [`Self::positions_through`].
     pub fn position_map(&self, c: &DMatrix<f64>) -> PositionMap {
         if self.modal.is_empty() {
-            return PositionMap { dense: c.clone(), modal: Vec::new() };
+            return PositionMap { dense: c.clone(), modal: Vec::new(), q: Vec::new() };
         }
         PositionMap {
             dense: DMatrix::from_fn(c.nrows(), self.dense.len(), |i, j| c[(i, self.dense[j])]),
             modal: self.modal.iter().map(|b| b.compose(c)).collect(),
+            q: vec![0.0; self.dense.len()],
         }
     }
 
     /// y = C q at the current state for a map from [`Self::position_map`] of this integrator.
-    pub fn positions_through(&self, map: &PositionMap, y: &mut [f64]) {
+    pub fn positions_through(&self, map: &mut PositionMap, y: &mut [f64]) {
         y.fill(0.0);
         if self.modal.is_empty() {
             gemv_acc(y, &map.dense, &self.q);
             return;
         }
-        let q: Vec<f64> = self.dense.iter().map(|&d| self.q[d]).collect();
-        gemv_acc(y, &map.dense, &q);
+        for (qj, &d) in map.q.iter_mut().zip(&self.dense) {
+            *qj = self.q[d];
+        }
+        gemv_acc(y, &map.dense, &map.q);
         for (b, rows) in self.modal.iter().zip(&map.modal) {
             b.apply(rows, y);
         }
