@@ -1,0 +1,94 @@
+//! The stepper's parameters, its errors and its effort statistics.
+
+use super::FreeFlight;
+use crate::contact::SolverParameters;
+
+/// Parameters of the time-stepping scheme (rapier's `IntegrationParameters` shape).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimeSteppingParameters {
+    /// Plant step ΔtS [s] (default `1e-5`).
+    pub dt: f64,
+    /// g_tol: a unilateral law is active when its gap at the midpoint is ≤ this [m]
+    /// (default `1e-8`, MBSim's gTol).
+    pub gap_tolerance: f64,
+    /// Project positions back onto g_N ≥ 0 after each step (default `true`).
+    pub projection: bool,
+    /// The operators (S⁻¹ and the free-flight map, which hold Ω through the gyroscopic term Ω G)
+    /// are rebuilt when the spin has moved more than this from the speed they were built at
+    /// [rad/s] (default `1e-2`: 5e-4 of the gyroscopic moment at 200 rpm; the unbalance and the
+    /// contact's slip always take the exact Ω(t)). Only a speed profile rebuilds.
+    pub spin_tolerance: f64,
+    /// Prox solver settings.
+    pub solver: SolverParameters,
+    /// How the free-flight map is evaluated (default [`FreeFlight::Modal`]).
+    pub free_flight: FreeFlight,
+}
+
+impl Default for TimeSteppingParameters {
+    fn default() -> Self {
+        Self {
+            dt: 1e-5,
+            gap_tolerance: 1e-8,
+            projection: true,
+            spin_tolerance: 1e-2,
+            solver: SolverParameters::default(),
+            free_flight: FreeFlight::default(),
+        }
+    }
+}
+
+/// Why the time-stepping stopped.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StepError {
+    /// A step's prox iteration did not converge within the iteration limit.
+    #[error(
+        "contact solver did not converge at t = {time} s (step {step}) on link `{link}`: {iterations} iterations, \
+         relative velocity {velocity:.3e} m/s, impulse {impulse:.3e} N s"
+    )]
+    NotConverged {
+        /// Simulation time t_n at the start of the failing step [s].
+        time: f64,
+        /// Index of the failing step (steps completed before it).
+        step: u64,
+        /// Name of the link whose law was still violated (the first such).
+        link: String,
+        /// Prox iterations done: the solver's `max_iterations`.
+        iterations: usize,
+        /// Relative velocity ξ of that law's first row when the iteration stopped [m/s].
+        velocity: f64,
+        /// Impulse Λ of that law's first row when the iteration stopped [N s].
+        impulse: f64,
+    },
+    /// The iteration matrix S = M + ½ΔtS (C + ΩG) + ¼ΔtS² K cannot be inverted at this spin.
+    #[error("the iteration matrix S = M + ΔtD/2 + Δt²K/4 is singular at Ω = {omega} rad/s")]
+    SingularIteration {
+        /// Spin Ω the operators were built for [rad/s].
+        omega: f64,
+    },
+    /// The mass matrix M is not positive definite (no Cholesky factor) when the integrator is built.
+    #[error("the mass matrix is not positive definite")]
+    MassNotDefinite,
+    /// A step left a position or velocity that is NaN or infinite.
+    #[error("the state is not finite at t = {time} s (step {step})")]
+    NotFinite {
+        /// Simulation time t_{n+1} at the end of the failing step [s].
+        time: f64,
+        /// Steps taken, the failing one included.
+        step: u64,
+    },
+}
+
+/// Solver effort so far (MBSim prints the same at the end of a run).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Statistics {
+    /// Steps taken.
+    pub steps: u64,
+    /// Steps with at least one active law.
+    pub steps_with_laws: u64,
+    /// Prox iterations summed over those steps.
+    pub iterations: u64,
+    /// Largest number of prox iterations in one step.
+    pub max_iterations: usize,
+    /// Steps after which positions were projected.
+    pub projections: u64,
+}
