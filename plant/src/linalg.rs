@@ -58,6 +58,14 @@ pub fn block_diagonal(blocks: &[&DMatrix<f64>]) -> DMatrix<f64> {
     out
 }
 
+/// y ← y + a x, element by element.
+#[inline]
+pub fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += a * xi;
+    }
+}
+
 /// y ← y + A x with each yᵢ summed over j = 0, 1, … strictly in order: a fixed summation order
 /// (no fast-math needed to vectorise), the same bits as the plain column loop. Four columns are
 /// taken per pass so y is loaded and stored a quarter as often.

@@ -5,7 +5,7 @@
 use nalgebra::{Complex, DMatrix, DVector};
 
 use super::modal::ModalForm;
-use crate::linalg::gemv_acc;
+use crate::linalg::{axpy, gemv_acc};
 
 type C64 = Complex<f64>;
 
@@ -88,14 +88,6 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
         s[3] += x[3] * y[3];
     }
     (s[0] + s[1]) + (s[2] + s[3]) + tail
-}
-
-/// y ← y + a x.
-#[inline]
-fn add(y: &mut [f64], a: f64, x: &[f64]) {
-    for (yi, xi) in y.iter_mut().zip(x) {
-        *yi += a * xi;
-    }
 }
 
 /// Rows as a matrix, for [`gemv_acc`].
@@ -253,7 +245,7 @@ impl ModalBlock {
             .map(|i| {
                 let mut row = vec![0.0; self.state.len()];
                 for (j, &d) in self.dofs.iter().enumerate() {
-                    add(&mut row, c[(i, d)], &self.outputs[j]);
+                    axpy(&mut row, c[(i, d)], &self.outputs[j]);
                 }
                 row
             })
@@ -304,14 +296,14 @@ impl ModalBlock {
 
     /// Adds excitation column `e` with this amplitude.
     pub fn excite(&mut self, e: usize, amplitude: f64) {
-        add(&mut self.state, amplitude, &self.excitation[e]);
+        axpy(&mut self.state, amplitude, &self.excitation[e]);
     }
 
     /// Adds a generalised impulse p [N s] on read DOF `dof`; false if the block does not read it.
     pub fn impulse(&mut self, dof: usize, p: f64) -> bool {
         match self.impulse.iter().find(|(d, _)| *d == dof) {
             Some((_, c)) => {
-                add(&mut self.state, p, c);
+                axpy(&mut self.state, p, c);
                 true
             }
             None => false,
@@ -321,7 +313,7 @@ impl ModalBlock {
     /// Shifts the positions by a M⁻¹ e_dof (the projection's Δq share of read DOF `dof`).
     pub fn shift(&mut self, dof: usize, a: f64) {
         if let Some((_, c)) = self.shift.iter().find(|(d, _)| *d == dof) {
-            add(&mut self.state, a, c);
+            axpy(&mut self.state, a, c);
         }
     }
 

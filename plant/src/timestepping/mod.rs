@@ -7,10 +7,10 @@
 
 use std::cell::OnceCell;
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 
 use crate::contact::{ActiveLaw, DelassusProblem, Link, LinkInput, SparseRow};
-use crate::linalg::gemv_acc;
+use crate::linalg::{axpy, gemv_acc};
 use crate::spin::SpinSchedule;
 
 mod free_flight;
@@ -431,7 +431,7 @@ impl MoreauJean {
     /// Adds excitation column `k` with this amplitude: Δt S⁻¹ b of the column into u_free.
     fn excite(&mut self, k: usize, amplitude: f64) {
         if self.dense_map.is_none() {
-            axpy(&mut self.u_free, amplitude, &self.ops.input_response[k]);
+            axpy(&mut self.u_free, amplitude, self.ops.input_response[k].as_slice());
         } else {
             for (j, &d) in self.dense.iter().enumerate() {
                 self.u_free[d] += amplitude * self.dense_input[k][j];
@@ -447,7 +447,7 @@ impl MoreauJean {
         let n = self.q.len();
         let column = &self.ops.s_inv.as_slice()[d * n..(d + 1) * n];
         if self.dense_map.is_none() {
-            axpy_slice(&mut self.u_free, p, column);
+            axpy(&mut self.u_free, p, column);
             return;
         }
         for &i in &self.dense {
@@ -499,7 +499,7 @@ impl MoreauJean {
             for (d, c) in row.entries() {
                 let column = &self.ops.s_inv.as_slice()[d * n..(d + 1) * n];
                 if self.dense_map.is_none() {
-                    axpy_slice(out, c, column);
+                    axpy(out, c, column);
                 } else {
                     for &i in &self.live {
                         out[i] += c * column[i];
@@ -588,16 +588,5 @@ impl MoreauJean {
         if projected {
             self.stats.projections += 1;
         }
-    }
-}
-
-fn axpy(y: &mut [f64], a: f64, x: &DVector<f64>) {
-    axpy_slice(y, a, x.as_slice());
-}
-
-#[inline]
-fn axpy_slice(y: &mut [f64], a: f64, x: &[f64]) {
-    for (yi, xi) in y.iter_mut().zip(x) {
-        *yi += a * xi;
     }
 }

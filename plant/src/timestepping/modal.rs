@@ -2,7 +2,7 @@
 //! in modal coordinates"). Each conjugate pair of eigenvalues becomes one complex modal
 //! coordinate w_k = ξ_k + i η_k, kept in real arithmetic; a real eigenvalue gives a real one.
 
-use nalgebra::{Complex, DMatrix};
+use nalgebra::{Complex, DMatrix, DVector};
 
 type C64 = Complex<f64>;
 
@@ -70,10 +70,7 @@ impl ModalForm {
         }
         eigenvalues.extend(pairs.iter().map(|&k| t[(k, k)].conj()));
         for (c, &k) in reals.iter().enumerate() {
-            let v = vectors.column(k);
-            let pivot = v.iter().copied().max_by(|x, y| x.norm().total_cmp(&y.norm()))?;
-            let phase = pivot / pivot.norm();
-            full.set_column(2 * pairs.len() + c, &v.map(|z| C64::new((z / phase).re, 0.0)));
+            full.set_column(2 * pairs.len() + c, &made_real(&vectors.column(k).into_owned()));
             eigenvalues.push(C64::new(t[(k, k)].re, 0.0));
         }
         // The eigenvalues decide each mode's phase and decay over 10⁵ steps, and the forward and
@@ -104,9 +101,7 @@ impl ModalForm {
                     full.set_column(pairs.len() + j, &v.map(|z| z.conj()));
                     full.set_column(j, &v);
                 } else {
-                    let pivot = v.iter().copied().max_by(|x, y| x.norm().total_cmp(&y.norm()))?;
-                    let phase = pivot / pivot.norm();
-                    full.set_column(j, &v.map(|z| C64::new((z / phase).re, 0.0)));
+                    full.set_column(j, &made_real(&v));
                 }
             }
         }
@@ -150,6 +145,14 @@ impl ModalForm {
     pub fn modes(&self) -> usize {
         self.re.len()
     }
+}
+
+/// The eigenvector of a real eigenvalue, rotated so that its largest entry is real, with the
+/// imaginary rounding dropped.
+fn made_real(v: &DVector<C64>) -> DVector<C64> {
+    let pivot = v.iter().copied().max_by(|x, y| x.norm().total_cmp(&y.norm())).unwrap_or(C64::new(1.0, 0.0));
+    let phase = if pivot.norm() > 0.0 { pivot / pivot.norm() } else { C64::new(1.0, 0.0) };
+    v.map(|z| C64::new((z / phase).re, 0.0))
 }
 
 /// (y_j · A v_j)/(y_j · v_j) for column j of V and row j of V⁻¹, in double-double sums.
