@@ -4,6 +4,7 @@
 
 pub mod cosim;
 mod figures;
+mod fmu;
 mod modes;
 mod paper;
 mod replay;
@@ -235,6 +236,14 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Export the plant as an FMI 3.0 Co-Simulation FMU for another tool's master (docs/fmu.md).
+    Fmu {
+        #[command(flatten)]
+        scenario: ScenarioArgs,
+        /// The archive to write, e.g. plant.fmu.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Validate a scenario without running it.
     Check {
         #[command(flatten)]
@@ -465,6 +474,11 @@ fn dispatch(command: Command) -> Result<(), Failure> {
             comparison.print();
             plant::record::write_json(&json, &comparison).map_err(anyhow::Error::from)?;
             println!("-> {}", json.display());
+        }
+        Command::Fmu { scenario, out } => {
+            let s = scenario.load()?;
+            fmu::write_fmu(&s, &setup::resolved(&s)?.to_toml(), &fmu::built_library()?, &out)?;
+            println!("-> {}", out.display());
         }
         Command::Check { scenario, print } => {
             let s = scenario.load()?;
