@@ -1,0 +1,208 @@
+"""The plant as an FMI 3.0 Co-Simulation FMU, checked by a master we did not write (FMPy,
+docs/fmu.md): `rubsim fmu` writes an archive that FMPy's own validation accepts; FMPy drives
+it with the commands of a recorded `rubsim run --in-process` and every output equals the run's
+records bit for bit (same library, same arithmetic: the FMU's step is `rig.apply` then the
+plant steps, as the run loop's period); a bad step size, current or scenario is an Error status
+with a logged message naming the value and the rule, never a crash of the host; the FMPy
+example closes the PD ring positioner around the FMU, gives the contact force of
+`rubsim-ring-positioner` bit for bit and plots it."""
+
+import csv
+import subprocess
+import sys
+
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi3 import FMU3Slave
+from fmpy.validation import validate_fmu
+
+from conftest import ACTIVE, EXAMPLES, RUN_TIMEOUT, binary, env, rubsim
+
+sys.path.insert(0, str(EXAMPLES))
+import fmu_pd_loop  # noqa: E402
+
+#: A short active run with the unbalance on from the start: the rotor strikes the ring within
+#: a few periods and the controller acts, 2000 periods.
+FMU_RUN = ["--set", "unbalance.t_on=0.0", "--set", "timing.t_end=0.2", "--set", "metrics.steady_window=0.1"]
+OUTPUTS = ("rotor_x", "rotor_y", "ring_x", "ring_y", "encoder_angle", "contact_force", "largest_deflection")
+#: Sensor-frame outputs and their columns in `rubsim log --csv`.
+FRAME_COLUMNS = {
+    "rotor_x": "rotor_x_m",
+    "rotor_y": "rotor_y_m",
+    "ring_x": "ring_x_m",
+    "ring_y": "ring_y_m",
+    "encoder_angle": "encoder_angle_rad",
+}
+FMI_ERROR = 3
+
+
+@pytest.fixture(scope="module")
+def plant_fmu(tmp_path_factory):
+    """`rubsim fmu` of the shortened active reference."""
+    path = tmp_path_factory.mktemp("fmu") / "plant.fmu"
+    o = rubsim("fmu", ACTIVE, *FMU_RUN, "--out", path)
+    assert o.returncode == 0, o.stderr
+    return path
+
+
+def test_a_bad_scenario_is_refused_with_the_rule_and_writes_nothing(tmp_path):
+    path = tmp_path / "bad.fmu"
+    o = rubsim("fmu", ACTIVE, "--set", "ring.clearance=-1.0", "--out", path)
+    assert o.returncode == 2, o.stderr
+    assert "`ring.clearance` = -1" in o.stderr, o.stderr
+    assert not path.exists()
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    """The same scenario run in process: its sync log (as CSV) and time series, rows by name."""
+    out = tmp_path_factory.mktemp("run") / "run"
+    o = rubsim("run", ACTIVE, *FMU_RUN, "--in-process", "--out", out)
+    assert o.returncode == 0, o.stderr
+    o = rubsim("log", out / "sync.log", "--csv", "--out", out / "sync.csv")
+    assert o.returncode == 0, o.stderr
+    with open(out / "sync.csv", newline="") as f:
+        log = list(csv.DictReader(f))
+    with open(out / "timeseries.csv", newline="") as f:
+        series = list(csv.DictReader(f))
+    return log, series
+
+
+class Plant:
+    """The FMU under FMPy's FMU3Slave, logging on, every message kept."""
+
+    def __init__(self, fmu, instance="plant"):
+        self.md = read_model_description(str(fmu))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.messages = []
+        self.slave = FMU3Slave(
+            guid=self.md.guid,
+            unzipDirectory=extract(str(fmu)),
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=instance,
+        )
+
+        def keep(_env, status, category, message):
+            self.messages.append((status, category.decode(), message.decode()))
+
+        self.slave.instantiate(loggingOn=True, logMessage=keep)
+        # The trace category would log every call; errors come under logAll.
+        self.slave.setDebugLogging(False, ["trace"])
+
+    def initialise(self):
+        self.slave.enterInitializationMode(startTime=0.0)
+        self.slave.exitInitializationMode()
+
+    def outputs(self):
+        return dict(zip(OUTPUTS, self.slave.getFloat64([self.vr[n] for n in OUTPUTS])))
+
+    def step(self, t, h, current):
+        self.slave.setFloat64([self.vr["current_x"], self.vr["current_y"]], list(current))
+        self.slave.doStep(t, h)
+
+    def errors(self):
+        return [m for status, _, m in self.messages if status == FMI_ERROR]
+
+    def free(self):
+        self.slave.freeInstance()
+
+
+def bits(x: float) -> str:
+    return float(x).hex()
+
+
+def test_fmpy_validation_finds_no_problem(plant_fmu):
+    assert validate_fmu(str(plant_fmu)) == []
+    md = read_model_description(str(plant_fmu))
+    assert md.fmiVersion.startswith("3.0") and md.coSimulation.modelIdentifier == "rubsim_plant_fmu"
+    causality = {v.name: v.causality for v in md.modelVariables}
+    assert causality["scenario"] == "structuralParameter"
+    assert [n for n, c in causality.items() if c == "input"] == ["current_x", "current_y"]
+    assert sorted(n for n, c in causality.items() if c == "output") == sorted(OUTPUTS)
+
+
+def test_the_fmu_driven_by_the_logged_commands_reproduces_the_run_bit_for_bit(plant_fmu, recorded):
+    log, series = recorded
+    assert len(log) == len(series) == 2000
+    plant = Plant(plant_fmu)
+    dt = float(plant.md.defaultExperiment.stepSize)
+    assert bits(dt) == bits(float(log[1]["t_s"]))
+    plant.initialise()
+    differences = []
+    previous = (0.0, 0.0)  # u_{-1}: the run loop's first period holds zero currents
+    for k, (record, row) in enumerate(zip(log, series)):
+        y = plant.outputs()
+        expected = {name: record[column] for name, column in FRAME_COLUMNS.items()}
+        expected["largest_deflection"] = row["shaft_max_deflection_m"]
+        if k > 0:  # F_k over the last step is the previous row's contact force
+            expected["contact_force"] = series[k - 1]["contact_force_n"]
+        differences += [f"k={k} {n}: {y[n]!r} against {v}" for n, v in expected.items() if bits(y[n]) != bits(v)]
+        # Synchronisation B of the run loop: u_{k-1} is held over [t_k, t_{k+1}].
+        plant.step(k * dt, dt, previous)
+        previous = (float(record["command_x_a"]), float(record["command_y_a"]))
+    assert plant.errors() == []
+    plant.free()
+    assert differences == [], f"{len(differences)} differences, first: {differences[:5]}"
+    # The comparison covered the non-smooth part: contact and the controller's currents.
+    assert sum(float(r["contact_force_n"]) > 0.0 for r in series) > 100
+    assert any(float(r["command_x_a"]) != 0.0 for r in log)
+
+
+def test_a_bad_step_current_or_scenario_is_an_error_status_with_the_rule(plant_fmu):
+    plant = Plant(plant_fmu)
+    plant.initialise()
+    with pytest.raises(FMICallException) as e:
+        plant.step(0.0, 1.5e-5, (0.0, 0.0))
+    assert e.value.status == FMI_ERROR
+    assert any(
+        "communicationStepSize = 0.000015: must be a whole multiple (≥ 1) of the plant step timing.dt_plant" in m
+        for m in plant.errors()
+    ), plant.messages
+    with pytest.raises(FMICallException):
+        plant.step(0.0, 1e-4, (2.0, 0.0))
+    assert any("current_x = 2: must be finite with |i| ≤ 1 A" in m for m in plant.errors()), plant.messages
+    # A refused step leaves the plant as it was: a right one goes on from t = 0.
+    plant.step(0.0, 1e-4, (0.0, 0.0))
+    plant.free()
+
+    bad = Plant(plant_fmu, "bad-scenario")
+    bad.slave.setString([bad.vr["scenario"]], ['mode = "active"\n[ring]\nclearance = -1.0\n'])
+    with pytest.raises(FMICallException) as e:
+        bad.initialise()
+    assert e.value.status == FMI_ERROR
+    assert any("`ring.clearance` = -1" in m for m in bad.errors()), bad.messages
+    # The failed initialisation leaves no plant: a step is refused, not a crash.
+    with pytest.raises(FMICallException):
+        bad.step(0.0, 1e-4, (0.0, 0.0))
+    assert any("no plant" in m for m in bad.errors()), bad.messages
+    bad.free()
+
+
+def test_the_pd_loop_around_the_fmu_is_rubsim_ring_positioner_bit_for_bit(plant_fmu, tmp_path):
+    """The example's loop keeps the co-simulation's timing, so FMPy with the Python positioner
+    gives the contact force of `rubsim run --controller rubsim-ring-positioner`."""
+    out = tmp_path / "pd"
+    o = rubsim("run", ACTIVE, *FMU_RUN, "--controller", binary("rubsim-ring-positioner"), "--out", out)
+    assert o.returncode == 0, o.stderr
+    with open(out / "timeseries.csv", newline="") as f:
+        expected = [r["contact_force_n"] for r in csv.DictReader(f)]
+    _, forces, _ = fmu_pd_loop.run(str(plant_fmu), 0.2)
+    assert len(forces) == len(expected) == 2000
+    differences = [k for k, (a, b) in enumerate(zip(forces, expected)) if bits(a) != bits(b)]
+    assert differences == [], f"{len(differences)} periods differ, first k = {differences[0]}"
+    assert max(forces) > 0.0
+
+
+def test_the_pd_loop_example_plots_the_contact_force(plant_fmu, tmp_path):
+    png = tmp_path / "fk.png"
+    o = subprocess.run(
+        [sys.executable, EXAMPLES / "fmu_pd_loop.py", plant_fmu, png, "--t-end", "0.05"],
+        capture_output=True,
+        text=True,
+        timeout=RUN_TIMEOUT,
+        env=env(),
+    )
+    assert o.returncode == 0, o.stderr
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "500 periods" in o.stdout, o.stdout
