@@ -21,7 +21,7 @@ pub mod session;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-use fmi::fmi3::{Fmi3Error, Fmi3Res, Fmi3Status};
+use fmi::fmi3::{Fmi3Error, Fmi3Status};
 use fmi_export::fmi3::{CSDoStepResult, Context, DefaultLoggingCategory, UserModel};
 use fmi_export::FmuModel;
 
@@ -153,11 +153,6 @@ impl UserModel for PlantFmu {
         }
     }
 
-    /// The outputs are set by initialisation and by each step; nothing is left to compute.
-    fn calculate_values(&mut self, _context: &dyn Context<Self>) -> Result<Fmi3Res, Fmi3Error> {
-        Ok(Fmi3Res::OK)
-    }
-
     fn do_step(
         &mut self,
         context: &mut dyn Context<Self>,
@@ -195,4 +190,20 @@ impl UserModel for PlantFmu {
 #[allow(unsafe_code)] // the C entry points fmi-export generates
 mod export {
     fmi_export::export_fmu!(crate::PlantFmu);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panic_in_the_plant_becomes_an_error_with_its_message() {
+        let caught = guarded::<()>(|| panic!("index {} out of range", 7));
+        assert_eq!(caught, Err(FmuError::Panic("index 7 out of range".into())));
+        assert_eq!(
+            guarded::<()>(|| std::panic::panic_any(3_u8)),
+            Err(FmuError::Panic("a panic without a message".into()))
+        );
+        assert_eq!(guarded(|| Ok(5)), Ok(5));
+    }
 }

@@ -218,11 +218,6 @@ impl Session {
         })
     }
 
-    /// ΔtS [s].
-    pub fn dt_plant(&self) -> f64 {
-        self.dt_plant
-    }
-
     /// The outputs at the current state, with `contact_force` [N] as given.
     pub fn outputs(&mut self, contact_force: f64) -> Outputs {
         let frame = self.rig.sensor_frame(self.steps / self.steps_per_period);
