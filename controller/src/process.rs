@@ -71,6 +71,13 @@ pub struct ControllerArgs {
     /// Answer period K echoing k = K − 1 (to test the plant's order check).
     #[arg(long, hide = true, value_name = "K")]
     pub fault_stale_k_at: Option<u64>,
+    /// Sleep before answering every period k with (k + 1) mod N = 0 (to test a real-time run's
+    /// misses; docs/realtime.md).
+    #[arg(long, hide = true, value_name = "N", requires = "fault_slow_by", value_parser = clap::value_parser!(u64).range(1..))]
+    pub fault_slow_every: Option<u64>,
+    /// How long a slow period sleeps [s].
+    #[arg(long, hide = true, value_name = "SECONDS", requires = "fault_slow_every")]
+    pub fault_slow_by: Option<f64>,
 }
 
 /// The common life of a controller process: parse the wait mode, pin, connect and greet, answer
@@ -92,8 +99,13 @@ pub fn run(
     let timeouts = Timeouts::for_peer(args.peer_timeout);
     let mut law = law;
     let (nan_at, stale_at) = (args.fault_nan_at, args.fault_stale_k_at);
+    let slow =
+        args.fault_slow_every.zip(args.fault_slow_by.and_then(|s| std::time::Duration::try_from_secs_f64(s).ok()));
     let law = move |frame: &SensorFrame| {
         let command = law(frame);
+        if let Some((_, by)) = slow.filter(|(every, _)| (frame.k + 1).is_multiple_of(*every)) {
+            std::thread::sleep(by);
+        }
         match (nan_at, stale_at) {
             (Some(k), _) if frame.k == k => ActuatorCommand { current_x: f64::NAN, ..command },
             (_, Some(k)) if frame.k == k => ActuatorCommand { k: k.saturating_sub(1), ..command },

@@ -32,6 +32,18 @@ pub struct CosimOptions {
     pub wait: protocol::ipc::WaitMode,
     /// Time without an answer after which a peer counts as hung.
     pub peer_timeout: Duration,
+    /// Pin the plant and the controller to cores 0 and 1 when there are two.
+    pub pin: bool,
+    /// Further arguments of the plant process (a real-time run's, docs/realtime.md).
+    pub plant_args: Vec<String>,
+}
+
+impl CosimOptions {
+    /// A lock-step run with `controller` (default: `rubsim-controller`), pinned when there are
+    /// two cores.
+    pub fn lock_step(controller: Option<PathBuf>, wait: protocol::ipc::WaitMode, peer_timeout: Duration) -> Self {
+        Self { controller, wait, peer_timeout, pin: true, plant_args: Vec::new() }
+    }
 }
 
 /// A binary installed next to this one.
@@ -186,7 +198,7 @@ pub fn run_two_process(
         Some(p) => p.clone(),
         None => sibling("rubsim-controller")?,
     };
-    let (plant_cpu, controller_cpu) = cores();
+    let (plant_cpu, controller_cpu) = if options.pin { cores() } else { (None, None) };
     let common = |cpu: Option<usize>| {
         let mut a = vec!["--service".to_string(), prefix.clone(), "--wait".into(), options.wait.name().into()];
         a.extend(["--peer-timeout".into(), options.peer_timeout.as_secs_f64().to_string()]);
@@ -199,6 +211,7 @@ pub fn run_two_process(
         vec!["--scenario".to_string(), scenario_path.display().to_string(), "--out".into(), out.display().to_string()];
     plant_args.extend(["--label".into(), scenario_file.display().to_string()]);
     plant_args.extend(common(plant_cpu));
+    plant_args.extend(options.plant_args.iter().cloned());
     let mut controller_args = vec!["--params".to_string(), params.display().to_string()];
     controller_args.extend(common(controller_cpu));
     let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build()?;

@@ -6,6 +6,7 @@ pub mod cosim;
 mod figures;
 mod modes;
 mod paper;
+mod realtime_cmd;
 mod replay;
 mod study_cmd;
 
@@ -151,6 +152,8 @@ enum Command {
         /// Seconds without an answer after which a process counts as hung.
         #[arg(long, default_value = "5", value_parser = protocol::ipc::parse_peer_timeout)]
         peer_timeout: std::time::Duration,
+        #[command(flatten)]
+        realtime: realtime_cmd::RealtimeArgs,
     },
     /// The paper's experiment: the stiff ring, the best soft mount of a search, and every
     /// controller (plant and controller as two processes) on the reference rig; the table with
@@ -351,9 +354,16 @@ fn main() -> ExitCode {
 
 fn dispatch(command: Command) -> Result<(), Failure> {
     match command {
-        Command::Run { scenario, out, force, in_process, controller: binary, wait, peer_timeout } => {
+        Command::Run { scenario, out, force, in_process, controller: binary, wait, peer_timeout, realtime } => {
             let s = scenario.load()?;
             let controller = setup::controller_config(&s)?;
+            if realtime.realtime && controller.is_none() {
+                return Err(Failure::Input(format!(
+                    "--realtime: `{}` is a passive scenario; a real-time run paces a controller process, and a \
+                     passive ring has none",
+                    scenario.scenario.display()
+                )));
+            }
             if let Some(b) = &binary {
                 if controller.is_none() {
                     return Err(Failure::Input(format!(
@@ -369,8 +379,16 @@ fn dispatch(command: Command) -> Result<(), Failure> {
             let metrics = match controller {
                 // A passive ring has no controller: the plant runs alone.
                 Some(config) if !in_process => {
-                    let options = cosim::CosimOptions { controller: binary, wait, peer_timeout };
-                    cosim::run_two_process(&s, config, &scenario.scenario, &out, &options)?
+                    let options = cosim::CosimOptions {
+                        pin: !realtime.no_pin,
+                        plant_args: realtime.plant_args(),
+                        ..cosim::CosimOptions::lock_step(binary, wait, peer_timeout)
+                    };
+                    let outcome = cosim::run_two_process(&s, config, &scenario.scenario, &out, &options);
+                    if let Some(r) = plant::record::Summary::read(&out).ok().and_then(|x| x.realtime) {
+                        realtime_cmd::report(&r, &out)?;
+                    }
+                    outcome?
                 }
                 controller => run::run(&s, controller, &scenario.scenario, &out)?,
             };

@@ -116,11 +116,7 @@ pub fn paper(
     let mut dirs: Vec<PathBuf> = vec![stiff_dir, best.dir.clone()];
     let mut labels = vec!["stiff ring".to_string(), format!("soft mount {:e}/{:e}", best.stiffness, best.damping)];
     // The controllers as the paper ran its own: plant and controller in two processes.
-    let options = CosimOptions {
-        controller: None,
-        wait: protocol::ipc::WaitMode::Hybrid,
-        peer_timeout: std::time::Duration::from_secs(5),
-    };
+    let options = CosimOptions::lock_step(None, protocol::ipc::WaitMode::Hybrid, std::time::Duration::from_secs(5));
     for config in active {
         let s = config.load(overrides)?;
         let controller = setup::controller_config(&s)?.context("an active scenario has a controller")?;

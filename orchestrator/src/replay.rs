@@ -73,6 +73,15 @@ fn first_difference<const N: usize>(
     })
 }
 
+/// The first field where `replayed` differs from the logged answer; none for a held record,
+/// whose logged command is the one the plant held, not the controller's late answer.
+fn compare_command(record: &LogRecord, replayed: &ActuatorCommand) -> Option<Divergence> {
+    if record.held {
+        return None;
+    }
+    first_difference(command_fields(&record.command), command_fields(replayed), record.frame.k, record.frame.t)
+}
+
 /// The log's reader and the path of the scenario it was recorded with: `scenario.toml` beside
 /// it, checked against the header's hash.
 pub fn recorded_scenario(log: &Path) -> anyhow::Result<(PathBuf, LogReader<BufReader<File>>)> {
@@ -146,7 +155,7 @@ pub fn replay_controller_library(log: &Path, overrides: &[String]) -> anyhow::Re
         let config = setup::controller_config(s)?.context("the log's scenario has no controller (a passive run)")?;
         let (next, command, _) = config.step(&state, &record.frame);
         state = next;
-        Ok(first_difference(command_fields(&record.command), command_fields(&command), record.frame.k, record.frame.t))
+        Ok(compare_command(record, &command))
     })
 }
 
@@ -175,12 +184,7 @@ pub fn replay_controller_binary(log: &Path, binary: &Path, overrides: &[String])
         replay(log, overrides, |_, record| {
             endpoint.send(record.frame)?;
             let command = endpoint.receive(record.frame.k, |c| c.k)?;
-            Ok(first_difference(
-                command_fields(&record.command),
-                command_fields(&command),
-                record.frame.k,
-                record.frame.t,
-            ))
+            Ok(compare_command(record, &command))
         })
     })();
     let _ = child.kill();
@@ -222,7 +226,7 @@ pub fn export_csv(log: &Path, out: &mut dyn Write) -> anyhow::Result<()> {
     let mut reader = LogReader::new(BufReader::new(file)).with_context(|| format!("{}", log.display()))?;
     writeln!(
         out,
-        "k,t_s,rotor_x_m,rotor_y_m,ring_x_m,ring_y_m,encoder_angle_rad,command_k,command_x_a,command_y_a,phase"
+        "k,t_s,rotor_x_m,rotor_y_m,ring_x_m,ring_y_m,encoder_angle_rad,command_k,command_x_a,command_y_a,phase,held"
     )?;
     loop {
         match reader.next_record() {
@@ -230,7 +234,7 @@ pub fn export_csv(log: &Path, out: &mut dyn Write) -> anyhow::Result<()> {
                 let (f, c) = (&r.frame, &r.command);
                 writeln!(
                     out,
-                    "{},{},{},{},{},{},{},{},{},{},{}",
+                    "{},{},{},{},{},{},{},{},{},{},{},{}",
                     f.k,
                     f.t,
                     f.rotor_x,
@@ -241,7 +245,8 @@ pub fn export_csv(log: &Path, out: &mut dyn Write) -> anyhow::Result<()> {
                     c.k,
                     c.current_x,
                     c.current_y,
-                    c.phase
+                    c.phase,
+                    u8::from(r.held)
                 )?;
             }
             Ok(None) => return Ok(()),

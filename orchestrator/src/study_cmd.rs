@@ -157,8 +157,7 @@ pub fn dispatch(args: StudyArgs) -> Result<(), Failure> {
           -> anyhow::Result<plant::metrics::RunMetrics> {
         match controller {
             Some(config) if cosim_runs => {
-                let options =
-                    cosim::CosimOptions { controller: None, wait, peer_timeout: std::time::Duration::from_secs(5) };
+                let options = cosim::CosimOptions::lock_step(None, wait, std::time::Duration::from_secs(5));
                 cosim::run_two_process(s, config, file, dir, &options)
             }
             controller => run::run(s, controller, file, dir),

@@ -38,6 +38,9 @@ pub mod actuator;
 pub mod contact;
 pub mod linalg;
 pub mod metrics;
+pub mod pacing;
+#[cfg(feature = "ipc")]
+pub mod realtime;
 pub mod record;
 pub mod rig;
 pub mod rotor;

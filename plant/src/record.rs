@@ -12,6 +12,7 @@ use protocol::PROTOCOL_VERSION;
 use serde::{Deserialize, Serialize};
 
 use crate::metrics::{compute, Accumulator, MetricWindows, RunMetrics};
+use crate::pacing::RealtimeReport;
 use crate::rig::Rig;
 use crate::run::Sample;
 use crate::scenario::{Mode, Scenario};
@@ -161,6 +162,9 @@ pub struct Summary {
     /// Who wrote the summary: `plant`, or `orchestrator` from `timeseries.csv` when the plant
     /// process died without writing one (then the solver statistics are unknown and 0).
     pub recorded_by: String,
+    /// A real-time run's timing: lateness, wake-up error, misses, scheduling (docs/realtime.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub realtime: Option<RealtimeReport>,
 }
 
 /// Writes the files of one run as it goes.
@@ -170,6 +174,7 @@ pub struct Recorder {
     metrics: Accumulator,
     records: u64,
     started: Instant,
+    realtime: Option<RealtimeReport>,
 }
 
 impl Recorder {
@@ -191,14 +196,20 @@ impl Recorder {
             metrics: Accumulator::new(MetricWindows::of(s)),
             records: 0,
             started: Instant::now(),
+            realtime: None,
         })
+    }
+
+    /// A real-time run's timing report, for `summary.json`.
+    pub fn attach_realtime(&mut self, report: RealtimeReport) {
+        self.realtime = Some(report);
     }
 
     /// Records one period in both files.
     pub fn record(&mut self, sample: &Sample) -> std::io::Result<()> {
         self.metrics.push(sample);
         self.records += 1;
-        self.log.append(&LogRecord { frame: sample.frame, command: sample.command })?;
+        self.log.append(&LogRecord { frame: sample.frame, command: sample.command, held: sample.held })?;
         self.csv.write(sample)
     }
 
@@ -230,7 +241,8 @@ impl Recorder {
             mean_contact_iterations: stats.iterations as f64 / stats.steps_with_laws.max(1) as f64,
             projections: stats.projections,
         };
-        let summary = Summary::new(s, scenario_file, transport, error, self.metrics.finish(), performance, "plant");
+        let mut summary = Summary::new(s, scenario_file, transport, error, self.metrics.finish(), performance, "plant");
+        summary.realtime = self.realtime;
         write_json(&dir.join("summary.json"), &summary)?;
         Ok(summary)
     }
@@ -275,6 +287,7 @@ pub fn read_timeseries(path: &Path) -> std::io::Result<Vec<Sample>> {
             coil_current: [v[9], v[10]],
             actuator_force: [v[15], v[16]],
             command: protocol::ActuatorCommand { k, current_x: v[11], current_y: v[12], phase: v[13] as u64 },
+            held: false,
             contact_iterations: v[14] as usize,
         });
     }
@@ -308,6 +321,7 @@ impl Summary {
             metrics,
             performance,
             recorded_by: recorded_by.into(),
+            realtime: None,
         }
     }
 
@@ -379,6 +393,7 @@ mod tests {
                     coil_current: [0.3 * x, -0.2 * x],
                     actuator_force: [123.456 * x, -1.0 / (7.0 * x)],
                     command: protocol::ActuatorCommand { k, current_x: 0.25 * x, current_y: -0.125 * x, phase: k % 3 },
+                    held: false,
                     contact_iterations: k as usize * 7,
                 }
             })

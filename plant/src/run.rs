@@ -6,7 +6,7 @@
 
 use protocol::{ActuatorCommand, SensorFrame};
 
-use crate::rig::Rig;
+use crate::rig::{PeriodResult, Rig};
 use crate::timestepping::StepError;
 
 /// What is recorded for controller period k.
@@ -25,8 +25,11 @@ pub struct Sample {
     /// Magnet forces on the ring (F_x, F_y) at t_k [N], from the coil currents and the ring
     /// position at t_k ([`Rig::actuator_force`]); zero for a passive ring.
     pub actuator_force: [f64; 2],
-    /// The command u_k the controller answered y_k with (applied from t_{k+1}).
+    /// The command applied from t_{k+1}: the controller's answer u_k to y_k, or in a real-time
+    /// run whose u_k missed its deadline the last command, held (`held`).
     pub command: ActuatorCommand,
+    /// u_k missed its deadline and `command` is the one held from before (real-time runs only).
+    pub held: bool,
     /// Largest number of prox iterations in a step of the period.
     pub contact_iterations: usize,
 }
@@ -84,6 +87,66 @@ pub enum RunError<E: std::error::Error + 'static> {
     /// The `record` callback could not write a sample.
     #[error("recording failed: {0}")]
     Record(std::io::Error),
+    /// A real-time run with the miss policy stop: u_k had not come by its deadline t_{k+1}.
+    #[error(
+        "the controller missed its deadline: no command for period k = {k} by t_{{k+1}} = {deadline_s} s \
+         (miss policy stop)"
+    )]
+    Missed {
+        /// The period whose command was missing.
+        k: u64,
+        /// Its deadline t_{k+1} [s].
+        deadline_s: f64,
+    },
+}
+
+/// What the plant measured at t_k, after it published y_k and before it integrated the period.
+pub(crate) struct Published {
+    frame: SensorFrame,
+    shaft_deflection: f64,
+    coil_current: [f64; 2],
+    actuator_force: [f64; 2],
+}
+
+/// B and A at t_k: applies `command`, publishes y_k, and takes what is recorded at t_k.
+pub(crate) fn publish<C: ControllerLink>(
+    rig: &mut Rig,
+    k: u64,
+    command: &ActuatorCommand,
+    controller: &mut C,
+) -> Result<Published, RunError<C::Error>> {
+    rig.apply(command);
+    let frame = rig.sensor_frame(k);
+    controller.publish(&frame).map_err(RunError::Controller)?;
+    Ok(Published {
+        frame,
+        shaft_deflection: rig.largest_deflection(),
+        coil_current: rig.coil_current(),
+        actuator_force: rig.actuator_force(),
+    })
+}
+
+impl Published {
+    /// The period's sample, once its integration and the command applied next are known.
+    pub(crate) fn sample(
+        self,
+        period: &PeriodResult,
+        dt_controller: f64,
+        command: ActuatorCommand,
+        held: bool,
+    ) -> Sample {
+        Sample {
+            frame: self.frame,
+            shaft_deflection: self.shaft_deflection,
+            contact_force: period.contact_impulse / dt_controller,
+            stop_force: period.stop_impulse / dt_controller,
+            coil_current: self.coil_current,
+            actuator_force: self.actuator_force,
+            command,
+            held,
+            contact_iterations: period.max_iterations,
+        }
+    }
 }
 
 /// Runs `periods` controller periods; each sample goes to `record` as soon as it is complete.
@@ -96,26 +159,10 @@ pub fn run_closed_loop<C: ControllerLink>(
     let dt_controller = rig.dt_controller();
     let mut previous = ActuatorCommand::default();
     for k in 0..periods {
-        rig.apply(&previous);
-        let frame = rig.sensor_frame(k);
-        controller.publish(&frame).map_err(RunError::Controller)?;
-        let shaft_deflection = rig.largest_deflection();
-        let coil_current = rig.coil_current();
-        let actuator_force = rig.actuator_force();
+        let published = publish(rig, k, &previous, controller)?;
         let period = rig.step_period()?;
-        let command = controller.collect(k).map_err(RunError::Controller)?;
-        previous = command;
-        record(&Sample {
-            frame,
-            shaft_deflection,
-            contact_force: period.contact_impulse / dt_controller,
-            stop_force: period.stop_impulse / dt_controller,
-            coil_current,
-            actuator_force,
-            command,
-            contact_iterations: period.max_iterations,
-        })
-        .map_err(RunError::Record)?;
+        previous = controller.collect(k).map_err(RunError::Controller)?;
+        record(&published.sample(&period, dt_controller, previous, false)).map_err(RunError::Record)?;
     }
     Ok(())
 }
@@ -175,15 +222,30 @@ pub fn run_recorded<C: ControllerLink>(
     transport: &str,
     connect: impl FnOnce() -> Result<C, C::Error>,
 ) -> Result<crate::record::Summary, RunFailure> {
+    let drive = |rig: &mut Rig, link: &mut C, recorder: &mut crate::record::Recorder| {
+        run_closed_loop(rig, s.periods(), link, |sample| recorder.record(sample)).err().map(|e| e.to_string())
+    };
+    record_run(s, resolved, out, scenario_file, transport, connect, drive)
+}
+
+/// The frame of every recorded run: `drive` runs the periods into the recorder and returns why
+/// it stopped early, if it did.
+pub(crate) fn record_run<C: ControllerLink>(
+    s: &crate::scenario::Scenario,
+    resolved: &str,
+    out: &std::path::Path,
+    scenario_file: &std::path::Path,
+    transport: &str,
+    connect: impl FnOnce() -> Result<C, C::Error>,
+    drive: impl FnOnce(&mut Rig, &mut C, &mut crate::record::Recorder) -> Option<String>,
+) -> Result<crate::record::Summary, RunFailure> {
     let dir = || out.display().to_string();
     let mut rig = Rig::from_scenario(s)?;
     let mut recorder = crate::record::Recorder::create(out, s, resolved)
         .map_err(|source| RunFailure::Create { dir: dir(), source })?;
     let error = match connect() {
         Err(e) => Some(e.to_string()),
-        Ok(mut link) => run_closed_loop(&mut rig, s.periods(), &mut link, |sample| recorder.record(sample))
-            .err()
-            .map(|e| e.to_string()),
+        Ok(mut link) => drive(&mut rig, &mut link, &mut recorder),
     };
     let summary = recorder
         .finish(out, s, scenario_file, transport, &rig, error.clone())

@@ -189,6 +189,8 @@ fn transport(e: impl std::fmt::Debug) -> IpcError {
 }
 
 const SLICE: Duration = Duration::from_millis(100);
+/// Messages a subscriber of `PREFIX/sensor` or `PREFIX/command` holds before the oldest is lost.
+pub const SUBSCRIBER_BUFFER: usize = 64;
 const SPIN_BUDGET: Duration = Duration::from_micros(50);
 
 /// The service names of one run.
@@ -215,6 +217,8 @@ pub struct Endpoint<
     timeouts: Timeouts,
     /// When SIGINT/SIGTERM were last polled: a busy lock-step never has an empty slice.
     last_signal_poll: std::cell::Cell<Instant>,
+    /// When a message last came in a real-time wait ([`crate::realtime::now_ns`], ns).
+    last_heard_ns: std::cell::Cell<u64>,
 }
 
 enum HelloPort {
@@ -231,11 +235,13 @@ fn pubsub<T: std::fmt::Debug + ZeroCopySend + Copy + 'static>(
     node: &Node<ipc::Service>,
     name: &ServiceName,
 ) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>, IpcError> {
-    // Lock-step: no history, a small buffer, one publisher and one subscriber (plus a replay).
+    // No history, one publisher and one subscriber (plus a replay). Lock-step needs a buffer of
+    // one; the buffer of 64 lets a controller that falls behind in a real-time run catch up on
+    // the frames it missed, in order, instead of losing them.
     node.service_builder(name)
         .publish_subscribe::<T>()
         .history_size(0)
-        .subscriber_max_buffer_size(2)
+        .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
         .max_publishers(1)
         .max_subscribers(2)
         .open_or_create()
@@ -318,6 +324,7 @@ impl<Tx: std::fmt::Debug + ZeroCopySend + Copy + 'static, Rx: std::fmt::Debug + 
             node.wait(Duration::from_millis(1)).map_err(|_| IpcError::Terminated)?;
         };
         let last_signal_poll = std::cell::Cell::new(Instant::now());
+        let last_heard_ns = std::cell::Cell::new(crate::realtime::now_ns());
         Ok(Self {
             node,
             publisher,
@@ -330,6 +337,7 @@ impl<Tx: std::fmt::Debug + ZeroCopySend + Copy + 'static, Rx: std::fmt::Debug + 
             mode,
             timeouts,
             last_signal_poll,
+            last_heard_ns,
         })
     }
 
@@ -359,17 +367,29 @@ impl<Tx: std::fmt::Debug + ZeroCopySend + Copy + 'static, Rx: std::fmt::Debug + 
     /// Waits for the peer's message of period `k` (`key` reads its k). Every 100 ms of wall
     /// time, busy or not, it also polls for SIGINT/SIGTERM.
     pub fn receive(&self, k: u64, key: impl Fn(&Rx) -> u64) -> Result<Rx, IpcError> {
+        self.receive_from(k, key, false)
+    }
+
+    /// Waits for the peer's next message of period `k` or later; older ones are skipped. A
+    /// controller uses it for the frames of a real-time plant, which does not wait for it:
+    /// once behind, it answers the newest frame (docs/realtime.md).
+    pub fn receive_latest(&self, k: u64, key: impl Fn(&Rx) -> u64) -> Result<Rx, IpcError> {
+        self.receive_from(k, key, true)
+    }
+
+    fn receive_from(&self, k: u64, key: impl Fn(&Rx) -> u64, or_later: bool) -> Result<Rx, IpcError> {
         if self.last_signal_poll.get().elapsed() > SLICE {
             self.last_signal_poll.set(Instant::now());
             self.node.wait(Duration::ZERO).map_err(|_| IpcError::Terminated)?;
         }
         let poll = || -> Result<Option<Rx>, IpcError> {
-            match self.subscriber.receive().map_err(transport)? {
-                None => Ok(None),
-                Some(sample) => match key(&sample) {
-                    got if got == k => Ok(Some(*sample)),
-                    got => Err(IpcError::OutOfOrder { got, expected: k }),
-                },
+            loop {
+                let Some(sample) = self.subscriber.receive().map_err(transport)? else { return Ok(None) };
+                match key(&sample) {
+                    got if got == k || (or_later && got > k) => return Ok(Some(*sample)),
+                    got if or_later && got < k => continue,
+                    got => return Err(IpcError::OutOfOrder { got, expected: k }),
+                }
             }
         };
         let started = Instant::now();
@@ -402,6 +422,63 @@ impl<Tx: std::fmt::Debug + ZeroCopySend + Copy + 'static, Rx: std::fmt::Debug + 
                 self.check_peer(k)?;
                 self.check_hang(k, started)?;
                 last_check = Instant::now();
+            }
+        }
+    }
+
+    /// The real-time wait (docs/realtime.md): hands every message that comes, with its arrival
+    /// on [`crate::realtime::now_ns`] and whether it came in time, to `accept` until `accept`
+    /// takes one (returns true) or the clock reaches `deadline_ns`; true if a message was taken.
+    /// In time means seen by a look that began before the deadline, or by the first look (a
+    /// waiter that comes after its deadline has overrun, and what is already there counts).
+    /// A message seen late is still handed over, to be counted. It spins, blocks, or spins
+    /// 50 µs and then blocks, as the wait mode says. Every 100 ms of wall time it polls for
+    /// signals and the peer's state, and once nothing came for the peer timeout the peer has hung.
+    pub fn receive_until(
+        &self,
+        k: u64,
+        deadline_ns: u64,
+        mut accept: impl FnMut(Rx, u64, bool) -> Result<bool, IpcError>,
+    ) -> Result<bool, IpcError> {
+        use crate::realtime::now_ns;
+        let started = now_ns();
+        let spin_until = match self.mode {
+            WaitMode::Spin => deadline_ns,
+            WaitMode::Hybrid => deadline_ns.min(started + SPIN_BUDGET.as_nanos() as u64),
+            WaitMode::Block => started,
+        };
+        let mut first = true;
+        loop {
+            let in_time = first || now_ns() < deadline_ns;
+            first = false;
+            let mut taken = false;
+            while let Some(sample) = self.subscriber.receive().map_err(transport)? {
+                let arrived = now_ns();
+                self.last_heard_ns.set(arrived);
+                if accept(*sample, arrived, in_time)? {
+                    taken = true;
+                    break;
+                }
+            }
+            if taken {
+                return Ok(in_time);
+            }
+            let now = now_ns();
+            if now >= deadline_ns {
+                return Ok(false);
+            }
+            if self.last_signal_poll.get().elapsed() > SLICE {
+                self.last_signal_poll.set(Instant::now());
+                self.check_peer(k)?;
+                let silent = Duration::from_nanos(now.saturating_sub(self.last_heard_ns.get()));
+                if silent > self.timeouts.peer {
+                    return Err(IpcError::PeerHung { peer: self.peer_name, k, waited_s: silent.as_secs_f64() });
+                }
+            }
+            if now < spin_until {
+                std::hint::spin_loop();
+            } else {
+                let _ = self.listener.timed_wait(|_| {}, SLICE.min(Duration::from_nanos(deadline_ns - now)));
             }
         }
     }
@@ -448,6 +525,8 @@ impl ControllerEndpoint {
 }
 
 /// A controller process's whole life: connect, greet, answer every period with `law`, return.
+/// In lock-step every frame comes; a real-time plant goes on without the controller, and a
+/// frame the controller did not get in time is skipped: it answers the newest.
 pub fn serve(
     prefix: &str,
     mode: WaitMode,
@@ -456,9 +535,11 @@ pub fn serve(
     mut law: impl FnMut(&SensorFrame) -> ActuatorCommand,
 ) -> Result<(), IpcError> {
     let endpoint = ControllerEndpoint::connect(prefix, mode, timeouts, hello)?;
-    for k in 0..hello.periods {
-        let frame = endpoint.receive(k, |f| f.k)?;
+    let mut k = 0;
+    while k < hello.periods {
+        let frame = endpoint.receive_latest(k, |f| f.k)?;
         endpoint.send(law(&frame))?;
+        k = frame.k + 1;
     }
     Ok(())
 }
@@ -489,15 +570,8 @@ pub fn services_under(prefix: &str) -> Result<Vec<String>, IpcError> {
 }
 
 /// Pins the calling process to one CPU core (docs/protocol.md: plant and controller on different
-/// cores when there are two). Best effort: a core that does not exist is ignored.
+/// cores when there are two). Best effort: a core that does not exist is ignored
+/// ([`crate::realtime::pin_to_cpu`] says why a pinning failed).
 pub fn pin_to_cpu(cpu: usize) {
-    // SAFETY: a zeroed cpu_set_t is a valid empty set; CPU_SET writes inside it for cpu < 1024,
-    // and sched_setaffinity only reads it.
-    unsafe {
-        let mut set: libc::cpu_set_t = std::mem::zeroed();
-        if cpu < 8 * std::mem::size_of::<libc::cpu_set_t>() {
-            libc::CPU_SET(cpu, &mut set);
-            libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set);
-        }
-    }
+    let _ = crate::realtime::pin_to_cpu(cpu);
 }

@@ -51,14 +51,17 @@ pub enum LogFrame {
     },
 }
 
-/// One controller period: the frame y_k the plant published at t_k and the command u_k the
-/// controller answered with.
+/// One controller period: the frame y_k the plant published at t_k and the command it applies
+/// from t_{k+1}: the controller's answer u_k, or, when u_k missed its deadline in a real-time
+/// run with the miss policy hold, the command held from before (docs/realtime.md).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LogRecord {
     /// Sensor frame y_k (its k and t are the record's).
     pub frame: SensorFrame,
-    /// Command u_k.
+    /// The command applied over [t_{k+1}, t_{k+2}]: u_k, or the held one (its own k then is older).
     pub command: ActuatorCommand,
+    /// u_k was not there at t_{k+1}: `command` is the last one applied, held for another period.
+    pub held: bool,
 }
 
 /// FNV-1a, 64 bit, of the resolved scenario text: the same scenario gives the same hash on every
@@ -338,6 +341,7 @@ mod tests {
                 encoder_angle: 52.3 * t,
             },
             command: ActuatorCommand { k, current_x: 0.1, current_y: -1.0 / 3.0, phase: 2 },
+            held: k % 7 == 3,
         }
     }
 

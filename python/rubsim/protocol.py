@@ -14,7 +14,7 @@ import enum
 
 #: Version of the messages and of the sync log; the plant rejects a greeting of another one
 #: (``protocol::PROTOCOL_VERSION``).
-PROTOCOL_VERSION = 2
+PROTOCOL_VERSION = 3
 
 
 class SensorFrame(ctypes.Structure):

@@ -228,12 +228,14 @@ class ControllerEndpoint:
         self._last_signal_poll = time.monotonic()
 
     def _pubsub(self, payload, name):
-        # Lock-step: no history, a small buffer, one publisher and one subscriber (plus a replay).
+        # No history, one publisher and one subscriber (plus a replay); the buffer of 64 is the
+        # Rust side's (protocol::ipc::SUBSCRIBER_BUFFER): a controller behind in a real-time run
+        # catches up on the frames it missed.
         return (
             self.node.service_builder(name)
             .publish_subscribe(payload)
             .history_size(0)
-            .subscriber_max_buffer_size(2)
+            .subscriber_max_buffer_size(64)
             .max_publishers(1)
             .max_subscribers(2)
             .open_or_create()

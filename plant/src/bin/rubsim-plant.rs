@@ -11,6 +11,8 @@ use std::time::Duration;
 use clap::Parser;
 use protocol::ipc::{Hello, IpcError, PlantEndpoint, Timeouts, WaitMode};
 use protocol::{ActuatorCommand, Phase, SensorFrame};
+use rubsim_plant::pacing::{Grant, MissPolicy, Scheduling};
+use rubsim_plant::realtime::{run_recorded_realtime, Answer, DeadlineLink, RealtimeOptions};
 use rubsim_plant::run::{run_recorded, ControllerLink};
 use rubsim_plant::scenario::{Mode, Scenario};
 
@@ -38,6 +40,18 @@ struct Args {
     /// The scenario file the user gave, for the summary.
     #[arg(long)]
     label: Option<PathBuf>,
+    /// Pace every controller period to the wall clock (docs/realtime.md).
+    #[arg(long)]
+    realtime: bool,
+    /// Real-time: what to do when a command misses its deadline.
+    #[arg(long, value_enum, default_value_t = MissPolicy::Hold, requires = "realtime")]
+    miss: MissPolicy,
+    /// Real-time: run under SCHED_FIFO at this priority (1–99) if the system permits.
+    #[arg(long, requires = "realtime", value_parser = clap::value_parser!(i32).range(1..=99))]
+    fifo_priority: Option<i32>,
+    /// Real-time: lock the process's memory (mlockall) if the system permits.
+    #[arg(long, requires = "realtime")]
+    mlock: bool,
 }
 
 /// A command the plant refuses.
@@ -56,15 +70,9 @@ struct Remote {
     current_limit: f64,
 }
 
-impl ControllerLink for Remote {
-    type Error = LinkError;
-
-    fn publish(&mut self, frame: &SensorFrame) -> Result<(), LinkError> {
-        Ok(self.endpoint.send(*frame)?)
-    }
-
-    fn collect(&mut self, k: u64) -> Result<ActuatorCommand, LinkError> {
-        let c = self.endpoint.receive(k, |c| c.k)?;
+impl Remote {
+    /// Refuses a command that is not finite, exceeds the current limit or has an unknown phase.
+    fn check(&self, k: u64, c: &ActuatorCommand) -> Result<(), LinkError> {
         for (field, value) in [("current_x", c.current_x), ("current_y", c.current_y)] {
             if !value.is_finite() || value.abs() > self.current_limit {
                 let rule = format!("must be finite with |i| ≤ {} A", self.current_limit);
@@ -79,8 +87,90 @@ impl ControllerLink for Remote {
                 rule: "must be 0, 1 or 2".into(),
             });
         }
+        Ok(())
+    }
+}
+
+impl ControllerLink for Remote {
+    type Error = LinkError;
+
+    fn publish(&mut self, frame: &SensorFrame) -> Result<(), LinkError> {
+        Ok(self.endpoint.send(*frame)?)
+    }
+
+    fn collect(&mut self, k: u64) -> Result<ActuatorCommand, LinkError> {
+        let c = self.endpoint.receive(k, |c| c.k)?;
+        self.check(k, &c)?;
         Ok(c)
     }
+}
+
+impl DeadlineLink for Remote {
+    /// Every command that comes is checked; one for an earlier period is a late answer, one for
+    /// a later period a protocol violation.
+    fn collect_until(&mut self, k: u64, deadline_ns: u64, late: &mut dyn FnMut(u64, u64)) -> Result<Answer, LinkError> {
+        let mut got = None;
+        let mut late_now = None;
+        let mut refused = None;
+        let taken = self.endpoint.receive_until(k, deadline_ns, |c, arrived, in_time| {
+            if let Err(e) = self.check(c.k, &c) {
+                refused = Some(e);
+                return Ok(true);
+            }
+            match c.k {
+                j if j == k && in_time => {
+                    got = Some((c, arrived));
+                    Ok(true)
+                }
+                j if j == k => {
+                    late_now = Some(arrived);
+                    Ok(true)
+                }
+                j if j < k => {
+                    late(j, arrived);
+                    Ok(false)
+                }
+                j => Err(IpcError::OutOfOrder { got: j, expected: k }),
+            }
+        })?;
+        if let Some(e) = refused {
+            return Err(e);
+        }
+        Ok(match (got, late_now) {
+            (Some((c, arrived)), _) if taken => Answer::OnTime(c, arrived),
+            (_, Some(arrived)) => Answer::Late(arrived),
+            _ => Answer::Missing,
+        })
+    }
+}
+
+/// Asks the system for what a real-time run wants, says once what it did not grant, and
+/// reports all of it.
+fn schedule(args: &Args) -> Scheduling {
+    let ask = |requested: bool, what: String, result: Option<std::io::Result<()>>| match result {
+        None => Grant { requested, granted: false, detail: what },
+        Some(Ok(())) => Grant { requested, granted: true, detail: what },
+        Some(Err(e)) => {
+            eprintln!("rubsim-plant: {what} not granted ({e}); running best effort without it");
+            Grant { requested, granted: false, detail: format!("{what}: {e}") }
+        }
+    };
+    if let Err(e) = protocol::realtime::tighten_timer_slack() {
+        eprintln!("rubsim-plant: timer slack stays at its default ({e}): sleeps may end up to 50 µs late");
+    }
+    let memory_locked = match args.mlock {
+        true => ask(true, "mlockall".into(), Some(protocol::realtime::lock_memory())),
+        false => ask(false, "no --mlock".into(), None),
+    };
+    let fifo = match args.fifo_priority {
+        Some(p) => ask(true, format!("SCHED_FIFO priority {p}"), Some(protocol::realtime::set_fifo_priority(p))),
+        None => ask(false, "no --fifo-priority: SCHED_OTHER".into(), None),
+    };
+    let pinned = match args.cpu {
+        Some(c) => ask(true, format!("core {c}"), Some(protocol::realtime::pin_to_cpu(c))),
+        None => ask(false, "no core given".into(), None),
+    };
+    Scheduling { pinned, fifo, memory_locked }
 }
 
 fn main() -> ExitCode {
@@ -98,9 +188,14 @@ fn main() -> ExitCode {
         Ok(t) => t,
         Err(e) => return fail(2, format!("{}: {e}", args.scenario.display())),
     };
-    if let Some(cpu) = args.cpu {
-        protocol::ipc::pin_to_cpu(cpu);
-    }
+    let scheduling = if args.realtime {
+        schedule(&args)
+    } else {
+        if let Some(cpu) = args.cpu {
+            protocol::ipc::pin_to_cpu(cpu);
+        }
+        Scheduling::default()
+    };
     let timeouts = Timeouts::for_peer(args.peer_timeout);
     let expected = Hello::new(s.timing.dt_controller, s.periods());
     let current_limit = match s.mode {
@@ -113,7 +208,13 @@ fn main() -> ExitCode {
         let endpoint = PlantEndpoint::connect(&args.service, mode, timeouts, &expected)?;
         Ok(Remote { endpoint, current_limit })
     };
-    match run_recorded(&s, &resolved, &args.out, &label, &transport, connect) {
+    let outcome = if args.realtime {
+        let options = RealtimeOptions { miss_policy: args.miss, wait: mode, scheduling };
+        run_recorded_realtime(&s, &resolved, &args.out, &label, &transport, &options, connect)
+    } else {
+        run_recorded(&s, &resolved, &args.out, &label, &transport, connect)
+    };
+    match outcome {
         Ok(_) => ExitCode::SUCCESS,
         Err(e) => fail(1, e.to_string()),
     }
