@@ -386,7 +386,10 @@ fn dispatch(command: Command) -> Result<(), Failure> {
                     };
                     let outcome = cosim::run_two_process(&s, config, &scenario.scenario, &out, &options);
                     if let Some(r) = plant::record::Summary::read(&out).ok().and_then(|x| x.realtime) {
-                        realtime_cmd::report(&r, &out)?;
+                        // The report must not hide why a run failed.
+                        if let Err(e) = realtime_cmd::report(&r, &out) {
+                            eprintln!("warning: {e:#}");
+                        }
                     }
                     outcome?
                 }
