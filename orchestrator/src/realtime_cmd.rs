@@ -104,7 +104,10 @@ fn lateness_figure(r: &RealtimeReport, out: &Path) -> anyhow::Result<()> {
         Series::line("deadline t_(k+1)", "#555555", vec![(0.0, 0.0), (span, 0.0)]).styled(Style::Dashed),
     ];
     if !missed.is_empty() {
-        series.push(Series::line("missed: last command held", "#d62728", missed).styled(Style::Rings));
+        series.push(
+            Series::line("missed: last command held (at 0 if not seen by t_(k+2))", "#d62728", missed)
+                .styled(Style::Rings),
+        );
     }
     let chart = Chart {
         title: format!("Lateness of the controller's commands, ΔtC = {} µs", r.dt_controller_s * 1e6),
