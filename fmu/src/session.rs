@@ -279,13 +279,12 @@ impl Session {
         }
         let k = self.steps / self.steps_per_period;
         self.rig.apply(&ActuatorCommand { k, current_x: current[0], current_y: current[1], phase: 0 });
-        let mut impulse = 0.0;
-        for _ in 0..n {
-            let step = self.rig.step().map_err(|e| FmuError::Step { t: self.time(), message: e.to_string() })?;
-            impulse += step.contact_impulse;
-            self.steps += 1;
-        }
-        Ok(self.outputs(impulse / h))
+        let step = self.rig.step_many(n).map_err(|e| FmuError::Step {
+            t: self.start_time + self.rig.integrator().time(),
+            message: e.to_string(),
+        })?;
+        self.steps += n;
+        Ok(self.outputs(step.contact_impulse / h))
     }
 
     /// The number of plant steps in `h`, which must be a whole multiple of ΔtS.

@@ -104,7 +104,8 @@ pub struct StepResult {
     pub iterations: usize,
 }
 
-/// What one controller period of plant steps produced.
+/// What a run of plant steps produced: a controller period ([`Rig::step_period`]) or any
+/// number of steps ([`Rig::step_many`]).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PeriodResult {
     /// Σ of the rotor–ring normal impulses [N s].
@@ -379,8 +380,14 @@ impl Rig {
 
     /// Integrates one controller period, N plant steps, with the command held.
     pub fn step_period(&mut self) -> Result<PeriodResult, StepError> {
+        self.step_many(self.steps_per_period)
+    }
+
+    /// Integrates `n` plant steps with the command held, their impulses summed in step order
+    /// (a controller period, or an FMU's communication step).
+    pub fn step_many(&mut self, n: u64) -> Result<PeriodResult, StepError> {
         let mut result = PeriodResult::default();
-        for _ in 0..self.steps_per_period {
+        for _ in 0..n {
             let step = self.step()?;
             result.contact_impulse += step.contact_impulse;
             result.stop_impulse += step.stop_impulse;
