@@ -4,6 +4,7 @@
 
 use nalgebra::{Complex, DMatrix, DVector};
 
+use super::kernels::{all_finite, axpy2, dot, dot2, Rotation};
 use super::modal::ModalForm;
 use crate::linalg::{axpy, gemv_acc};
 
@@ -74,20 +75,28 @@ fn output(values: impl Iterator<Item = C64>) -> Vec<f64> {
     values.flat_map(|z| [z.re, -z.im]).collect()
 }
 
-/// Σ a_j b_j in four interleaved partial sums, combined as (s0 + s1) + (s2 + s3) + tail: a fixed
-/// order of the code's own, with four independent chains of additions instead of one.
-#[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut s = [0.0; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).fold(0.0, |t, (x, y)| t + x * y);
-    for (x, y) in ca.zip(cb) {
-        s[0] += x[0] * y[0];
-        s[1] += x[1] * y[1];
-        s[2] += x[2] * y[2];
-        s[3] += x[3] * y[3];
+/// state ← state + Σ a r_d over the terms (d, a) whose DOF has a response r_d, in term order
+/// (the bits of successive axpys); false if none has. At most four terms.
+fn add_responses(
+    state: &mut [f64],
+    responses: &[(usize, Vec<f64>)],
+    terms: impl IntoIterator<Item = (usize, f64)>,
+) -> bool {
+    let mut picked: [(&[f64], f64); 4] = [(&[], 0.0); 4];
+    let mut count = 0;
+    for (dof, a) in terms {
+        if let Some((_, r)) = responses.iter().find(|(d, _)| *d == dof) {
+            picked[count] = (r, a);
+            count += 1;
+        }
     }
-    (s[0] + s[1]) + (s[2] + s[3]) + tail
+    match picked[..count] {
+        [] => return false,
+        [(r, a)] => axpy(state, a, r),
+        [(r0, a0), (r1, a1)] => axpy2(state, a0, r0, a1, r1),
+        _ => picked[..count].iter().for_each(|&(r, a)| axpy(state, a, r)),
+    }
+    true
 }
 
 /// Rows as a matrix, for [`gemv_acc`].
@@ -118,8 +127,8 @@ pub struct BlockOperators<'a> {
 pub struct ModalBlock {
     /// Plant DOFs of the block, ascending.
     pub dofs: Vec<usize>,
-    /// λ_k interleaved: (Re λ, Im λ) per mode.
-    lambda: Vec<f64>,
+    /// λ_k against the interleaved state.
+    rotation: Rotation,
     /// The modal coordinates interleaved: (ξ_k, η_k) per mode (η ≡ 0 for a real mode).
     state: Vec<f64>,
     /// Im λ = 0: a real mode, whose η stays zero.
@@ -197,7 +206,7 @@ impl ModalBlock {
         let at: Vec<usize> = ops.read.iter().map(|d| dofs.binary_search(d).expect("a read DOF of the block")).collect();
         Some(Self {
             dofs: dofs.to_vec(),
-            lambda: form.re.iter().zip(&form.im).flat_map(|(&re, &im)| [re, im]).collect(),
+            rotation: Rotation::new(&form.re, &form.im),
             state: vec![0.0; 2 * modes],
             real: form.im.iter().map(|&im| im == 0.0).collect(),
             rows: form.rows,
@@ -210,11 +219,6 @@ impl ModalBlock {
             residual: form.residual,
             condition: form.condition,
         })
-    }
-
-    /// The DOFs links and forces read, ascending.
-    pub fn read_dofs(&self) -> &[usize] {
-        &self.read_list
     }
 
     /// Number of modal coordinates.
@@ -258,19 +262,15 @@ impl ModalBlock {
         gemv_acc(y, rows, &self.state);
     }
 
-    /// q and u of the read DOFs into the full vectors.
-    pub fn read(&self, q: &mut [f64], u: &mut [f64]) {
-        let m = self.dofs.len();
-        for &(d, i) in &self.read {
-            q[d] = dot(&self.outputs[i], &self.state);
-            u[d] = dot(&self.outputs[m + i], &self.state);
-        }
-    }
-
-    /// u of the read DOFs into the full vector.
+    /// u of the read DOFs into the full vector (two at a time in one pass over the modes).
     pub fn read_velocity(&self, u: &mut [f64]) {
         let m = self.dofs.len();
-        for &(d, i) in &self.read {
+        let mut pairs = self.read.chunks_exact(2);
+        for pair in &mut pairs {
+            let [(d0, i0), (d1, i1)] = [pair[0], pair[1]];
+            (u[d0], u[d1]) = dot2(&self.outputs[m + i0], &self.outputs[m + i1], &self.state);
+        }
+        for &(d, i) in pairs.remainder() {
             u[d] = dot(&self.outputs[m + i], &self.state);
         }
     }
@@ -284,41 +284,43 @@ impl ModalBlock {
         }
     }
 
-    /// w ← Λ w: the free step of the homogeneous map.
+    /// w ← Λ w + Σ a_e x_e: the free step with the excitation columns `inputs` (column e,
+    /// amplitude a_e) added in their order, in one pass over the modes.
     #[inline]
-    pub fn advance(&mut self) {
-        for (w, l) in self.state.chunks_exact_mut(2).zip(self.lambda.chunks_exact(2)) {
-            let (x, y) = (w[0], w[1]);
-            w[0] = l[0] * x - l[1] * y;
-            w[1] = l[1] * x + l[0] * y;
+    pub fn advance(&mut self, inputs: &[(usize, f64)]) {
+        let mut terms: [(&[f64], f64); 4] = [(&[], 0.0); 4];
+        if inputs.len() <= terms.len() {
+            for (t, &(e, a)) in terms.iter_mut().zip(inputs) {
+                *t = (&self.excitation[e], a);
+            }
+            self.rotation.advance(&mut self.state, &terms[..inputs.len()]);
+        } else {
+            let terms: Vec<(&[f64], f64)> = inputs.iter().map(|&(e, a)| (&self.excitation[e][..], a)).collect();
+            self.rotation.advance(&mut self.state, &terms);
         }
-    }
-
-    /// Adds excitation column `e` with this amplitude.
-    pub fn excite(&mut self, e: usize, amplitude: f64) {
-        axpy(&mut self.state, amplitude, &self.excitation[e]);
     }
 
     /// Adds a generalised impulse p [N s] on read DOF `dof`; false if the block does not read it.
     pub fn impulse(&mut self, dof: usize, p: f64) -> bool {
-        match self.impulse.iter().find(|(d, _)| *d == dof) {
-            Some((_, c)) => {
-                axpy(&mut self.state, p, c);
-                true
-            }
-            None => false,
-        }
+        add_responses(&mut self.state, &self.impulse, [(dof, p)])
     }
 
-    /// Shifts the positions by a M⁻¹ e_dof (the projection's Δq share of read DOF `dof`).
-    pub fn shift(&mut self, dof: usize, a: f64) {
-        if let Some((_, c)) = self.shift.iter().find(|(d, _)| *d == dof) {
-            axpy(&mut self.state, a, c);
-        }
+    /// Takes the nonzero generalised impulses p [N s] on the block's read DOFs out of
+    /// `impulse` (over all plant DOFs, left zero there) and adds them in DOF order, in one pass
+    /// over the modes. At most four nonzero ones.
+    pub fn take_impulses(&mut self, impulse: &mut [f64]) {
+        let terms = self.read_list.iter().map(|&d| (d, std::mem::take(&mut impulse[d]))).filter(|t| t.1 != 0.0);
+        add_responses(&mut self.state, &self.impulse, terms);
+    }
+
+    /// Shifts the positions by Σ a M⁻¹ e_dof over (DOF, a) (the projection's Δq on the block's
+    /// read DOFs), in one pass over the modes. At most four terms.
+    pub fn shift(&mut self, terms: impl IntoIterator<Item = (usize, f64)>) {
+        add_responses(&mut self.state, &self.shift, terms);
     }
 
     /// Whether every modal coordinate is finite.
     pub fn is_finite(&self) -> bool {
-        self.state.iter().all(|x| x.is_finite())
+        all_finite(&self.state)
     }
 }

@@ -9,11 +9,13 @@ use std::cell::OnceCell;
 
 use nalgebra::DMatrix;
 
-use crate::contact::{ActiveLaw, DelassusProblem, Link, LinkInput, SparseRow};
+use crate::contact::{ActiveLaw, DelassusProblem, Link, SparseRow};
 use crate::linalg::{axpy, gemv_acc};
 use crate::spin::SpinSchedule;
 
 mod free_flight;
+mod kernels;
+mod laws;
 mod modal;
 mod operators;
 mod parameters;
@@ -68,7 +70,14 @@ pub struct MoreauJean {
     /// Δt S⁻¹ b of each excitation column on the dense DOFs, in `dense` order.
     dense_input: Vec<Vec<f64>>,
     /// Dense DOFs and the read DOFs of the modal blocks, ascending: the entries a step updates.
+    /// Their q and u are physical, updated by each step, never rebuilt from the modal state.
     live: Vec<usize>,
+    /// Position of each DOF in `live` (`usize::MAX` for a DOF a modal block holds alone).
+    live_at: Vec<usize>,
+    /// S⁻¹ on the live DOFs, column-major `live × live`.
+    s_inv_live: Vec<f64>,
+    /// M⁻¹ on the live DOFs, column-major `live × live`.
+    mass_inv_live: Vec<f64>,
     /// The full (q, u), rebuilt from the modal state on first request after a step.
     full: OnceCell<(Vec<f64>, Vec<f64>)>,
     t0: f64,
@@ -83,7 +92,16 @@ pub struct MoreauJean {
     laws: Vec<ActiveLaw>,
     rows: Vec<SparseRow>,
     rheonomic: Vec<f64>,
+    /// S⁻¹ w of each active row on the live DOFs, row after row.
     s_inv_w: Vec<f64>,
+    /// M⁻¹ w of the projected row on the live DOFs.
+    m_inv_w: Vec<f64>,
+    /// Links × links: whether projecting the first moves DOFs the second reads.
+    projection_couples: Vec<bool>,
+    /// Per link: its gap is to be looked at in the projection's current sweep.
+    unchecked: Vec<bool>,
+    /// Amplitudes (column, value) of the excitation columns acting in the step.
+    inputs: Vec<(usize, f64)>,
     problem: DelassusProblem,
     dense_qu: Vec<f64>,
     dense_u_free: Vec<f64>,
@@ -127,12 +145,16 @@ impl MoreauJean {
         let in_modal = |d: usize| modal.iter().any(|b| b.dofs.binary_search(&d).is_ok());
         let dense: Vec<usize> = (0..n).filter(|&d| !in_modal(d)).collect();
         let live: Vec<usize> = (0..n).filter(|&d| !in_modal(d) || read.binary_search(&d).is_ok()).collect();
+        let mut live_at = vec![usize::MAX; n];
+        live.iter().enumerate().for_each(|(at, &d)| live_at[d] = at);
+        let l = live.len();
         let dense_map = (!modal.is_empty()).then(|| {
             let p = dense.len();
             DMatrix::from_fn(p, 2 * p, |i, j| ops.free_map[(dense[i], if j < p { dense[j] } else { n + dense[j - p] })])
         });
         let dense_input = ops.input_response.iter().map(|r| dense.iter().map(|&d| r[d]).collect()).collect();
         let max_rows = 2 * links.len();
+        let ops_columns = ops.input_response.len();
         let mut problem = DelassusProblem::default();
         problem.reset(max_rows);
         let p = dense.len();
@@ -149,6 +171,9 @@ impl MoreauJean {
             dense_map,
             dense_input,
             live,
+            live_at,
+            s_inv_live: vec![0.0; l * l],
+            mass_inv_live: vec![0.0; l * l],
             full: OnceCell::new(),
             t0: 0.0,
             step: 0,
@@ -161,7 +186,11 @@ impl MoreauJean {
             laws: Vec::with_capacity(links.len()),
             rows: Vec::with_capacity(max_rows),
             rheonomic: Vec::with_capacity(max_rows),
-            s_inv_w: vec![0.0; max_rows * n],
+            s_inv_w: vec![0.0; max_rows * l],
+            m_inv_w: vec![0.0; l],
+            projection_couples: Vec::new(),
+            unchecked: vec![true; links.len()],
+            inputs: Vec::with_capacity(ops_columns),
             problem,
             links,
             system,
@@ -169,6 +198,8 @@ impl MoreauJean {
             dense_u_free: vec![0.0; p],
             generalised_impulse: vec![0.0; n],
         };
+        integrator.live_operators();
+        integrator.projection_couples = integrator.projection_couples();
         integrator.set_state(0.0, &vec![0.0; n], &vec![0.0; n]);
         Ok(integrator)
     }
@@ -233,6 +264,9 @@ impl MoreauJean {
 
     /// q of one DOF at the current state: one row of the reconstruction, not all of [`Self::q`].
     pub fn position(&self, dof: usize) -> f64 {
+        if self.live_at[dof] != usize::MAX {
+            return self.q[dof];
+        }
         self.modal.iter().find_map(|b| b.position(dof)).unwrap_or(self.q[dof])
     }
 
@@ -270,6 +304,9 @@ impl MoreauJean {
             let (mut q, mut u) = (self.q.clone(), self.u.clone());
             for b in &self.modal {
                 b.reconstruct(&mut q, &mut u);
+            }
+            for &d in &self.live {
+                (q[d], u[d]) = (self.q[d], self.u[d]);
             }
             (q, u)
         })
@@ -321,36 +358,17 @@ impl MoreauJean {
         if (omega - self.ops.omega).abs() > self.params.spin_tolerance {
             // Modal blocks exist under a constant spin only, so only the dense map is rebuilt.
             self.ops = build_operators(&self.system, &self.excitations, dt, omega)?;
+            self.live_operators();
         }
         self.full.take();
-        // 1. Midpoint positions (a modal block gives q_n, u_n of its read DOFs first).
-        for b in &self.modal {
-            b.read(&mut self.q, &mut self.u);
-        }
+        // 1. Midpoint positions of the live DOFs (their q_n, u_n are physical).
         for &i in &self.live {
             self.qu[i] = self.q[i] + 0.5 * dt * self.u[i];
             self.qu[n + i] = self.u[i];
         }
         // 2. Free velocities with the linear forces implicit.
+        self.excitation_inputs(t_m, omega);
         self.free_flight();
-        let phi = self.spin.angle(t_m);
-        let mut k = 0;
-        for e in 0..self.excitations.len() {
-            match self.excitations[e] {
-                Excitation::Constant(_) => {
-                    self.excite(k, 1.0);
-                    k += 1;
-                }
-                Excitation::Rotating { amplitude, phase, t_on, .. } => {
-                    if t_m >= t_on {
-                        let (fx, fy) = amplitude.force(phi + phase, omega, self.spin.acceleration(t_m));
-                        self.excite(k, fx);
-                        self.excite(k + 1, fy);
-                    }
-                    k += 2;
-                }
-            }
-        }
         self.nonlinear.clear();
         forces(t_m, &self.qu[..n], &self.u, &mut self.nonlinear);
         for f in 0..self.nonlinear.len() {
@@ -366,26 +384,21 @@ impl MoreauJean {
         for &i in &self.live {
             self.u[i] = self.u_free[i];
         }
+        let l = self.live.len();
         for r in 0..self.rows.len() {
             let lambda = self.problem.impulse[r];
             if lambda != 0.0 {
-                for &i in &self.live {
-                    self.u[i] += lambda * self.s_inv_w[r * n + i];
+                for (&i, &s) in self.live.iter().zip(&self.s_inv_w[r * l..(r + 1) * l]) {
+                    self.u[i] += lambda * s;
                 }
                 for (d, c) in self.rows[r].entries() {
                     self.generalised_impulse[d] += lambda * c;
                 }
             }
         }
-        // W Λ on each modal block's read DOFs, one input each.
+        // W Λ on each modal block's read DOFs, in one pass over its modes.
         for b in &mut self.modal {
-            for j in 0..b.read_dofs().len() {
-                let d = b.read_dofs()[j];
-                let p = std::mem::take(&mut self.generalised_impulse[d]);
-                if p != 0.0 {
-                    b.impulse(d, p);
-                }
-            }
+            b.take_impulses(&mut self.generalised_impulse);
         }
         for &i in &self.live {
             self.q[i] = self.qu[i] + 0.5 * dt * self.u[i];
@@ -403,7 +416,30 @@ impl MoreauJean {
         Ok(())
     }
 
-    /// u_free = u_n + P [q_M; u_n] on the dense DOFs; Λ w on the modal blocks.
+    /// The excitation columns acting at the midpoint t_M, with their amplitudes, into `inputs`.
+    fn excitation_inputs(&mut self, t_m: f64, omega: f64) {
+        self.inputs.clear();
+        let phi = self.spin.angle(t_m);
+        let mut k = 0;
+        for e in &self.excitations {
+            match *e {
+                Excitation::Constant(_) => {
+                    self.inputs.push((k, 1.0));
+                    k += 1;
+                }
+                Excitation::Rotating { amplitude, phase, t_on, .. } => {
+                    if t_m >= t_on {
+                        let (fx, fy) = amplitude.force(phi + phase, omega, self.spin.acceleration(t_m));
+                        self.inputs.extend([(k, fx), (k + 1, fy)]);
+                    }
+                    k += 2;
+                }
+            }
+        }
+    }
+
+    /// u_free = u_n + P [q_M; u_n] + Σ a_k Δt S⁻¹ b_k on the dense DOFs; Λ w + Σ a_k e_k on
+    /// the modal blocks.
     fn free_flight(&mut self) {
         match &self.dense_map {
             None => {
@@ -423,22 +459,17 @@ impl MoreauJean {
                 }
             }
         }
-        for b in &mut self.modal {
-            b.advance();
-        }
-    }
-
-    /// Adds excitation column `k` with this amplitude: Δt S⁻¹ b of the column into u_free.
-    fn excite(&mut self, k: usize, amplitude: f64) {
-        if self.dense_map.is_none() {
-            axpy(&mut self.u_free, amplitude, self.ops.input_response[k].as_slice());
-        } else {
-            for (j, &d) in self.dense.iter().enumerate() {
-                self.u_free[d] += amplitude * self.dense_input[k][j];
+        for &(k, amplitude) in &self.inputs {
+            if self.dense_map.is_none() {
+                axpy(&mut self.u_free, amplitude, self.ops.input_response[k].as_slice());
+            } else {
+                for (j, &d) in self.dense.iter().enumerate() {
+                    self.u_free[d] += amplitude * self.dense_input[k][j];
+                }
             }
         }
         for b in &mut self.modal {
-            b.excite(k, amplitude);
+            b.advance(&self.inputs);
         }
     }
 
@@ -459,134 +490,5 @@ impl MoreauJean {
             taken || self.dense.binary_search(&d).is_ok(),
             "a smooth force on DOF {d}, which MoreauJean::with_forces was not told of"
         );
-    }
-
-    fn solve_laws(&mut self, omega: f64, t_n: f64) -> Result<(), StepError> {
-        let n = self.q.len();
-        self.active_links.clear();
-        self.laws.clear();
-        self.rows.clear();
-        self.rheonomic.clear();
-        let input = LinkInput { q: &self.qu[..n], spin: omega };
-        for (index, link) in self.links.iter().enumerate() {
-            if link.gap(&input).is_some_and(|g| g > self.params.gap_tolerance) {
-                self.results[index] = LinkImpulse::default();
-                continue;
-            }
-            let c = link.constraint(&input);
-            let first_row = self.rows.len();
-            for r in 0..c.law.rows() {
-                self.rows.push(c.rows[r]);
-                self.rheonomic.push(c.rheonomic[r]);
-            }
-            self.active_links.push(index);
-            self.laws.push(ActiveLaw { law: c.law, first_row });
-        }
-        let m = self.rows.len();
-        if m == 0 {
-            return Ok(());
-        }
-        self.stats.steps_with_laws += 1;
-        self.problem.reset(m);
-        // S⁻¹ w for each row (on the DOFs a step updates), then G and b.
-        for (r, row) in self.rows.iter().enumerate() {
-            let out = &mut self.s_inv_w[r * n..(r + 1) * n];
-            if self.dense_map.is_none() {
-                out.fill(0.0);
-            } else {
-                self.live.iter().for_each(|&i| out[i] = 0.0);
-            }
-            for (d, c) in row.entries() {
-                let column = &self.ops.s_inv.as_slice()[d * n..(d + 1) * n];
-                if self.dense_map.is_none() {
-                    axpy(out, c, column);
-                } else {
-                    for &i in &self.live {
-                        out[i] += c * column[i];
-                    }
-                }
-            }
-        }
-        for (i, row) in self.rows.iter().enumerate() {
-            for j in 0..m {
-                self.problem.delassus[i * m + j] = row.dot(&self.s_inv_w[j * n..(j + 1) * n]);
-            }
-            let w_tilde = self.rheonomic[i];
-            self.problem.free_velocity[i] = row.dot(&self.u_free) + w_tilde;
-            self.problem.velocity_before[i] = row.dot(&self.u) + w_tilde;
-        }
-        // Warm start from each link's impulses of its last active step.
-        for (&index, law) in self.active_links.iter().zip(&self.laws) {
-            for r in 0..law.law.rows() {
-                self.problem.impulse[law.first_row + r] = self.results[index].impulse[r];
-            }
-        }
-        let solved = self.problem.solve(&self.laws, self.params.dt, &self.params.solver);
-        match solved {
-            Ok(iterations) => {
-                self.stats.iterations += iterations as u64;
-                self.stats.max_iterations = self.stats.max_iterations.max(iterations);
-            }
-            Err(e) => {
-                return Err(StepError::NotConverged {
-                    time: t_n,
-                    step: self.step,
-                    link: self.links[self.active_links[e.law]].name().to_string(),
-                    iterations: e.iterations,
-                    velocity: e.velocity,
-                    impulse: e.impulse,
-                })
-            }
-        }
-        for (&index, law) in self.active_links.iter().zip(&self.laws) {
-            let mut impulse = [0.0; 2];
-            for (r, value) in impulse.iter_mut().enumerate().take(law.law.rows()) {
-                *value = self.problem.impulse[law.first_row + r];
-            }
-            self.results[index] = LinkImpulse { active: true, impulse };
-        }
-        Ok(())
-    }
-
-    /// Mass-weighted projection of every penetrated unilateral link: Δq = −g M⁻¹w / (wᵀM⁻¹w).
-    fn project(&mut self, omega: f64) {
-        let n = self.q.len();
-        let mut projected = false;
-        for _sweep in 0..3 {
-            let mut any = false;
-            for link in &self.links {
-                let input = LinkInput { q: &self.q, spin: omega };
-                let Some(gap) = link.gap(&input).filter(|&g| g < 0.0) else {
-                    continue;
-                };
-                let w = link.constraint(&input).rows[0];
-                // M⁻¹ w into u_free (free again after step 5), on the DOFs a step updates.
-                self.live.iter().for_each(|&i| self.u_free[i] = 0.0);
-                for (d, coeff) in w.entries() {
-                    let column = &self.mass_inv.as_slice()[d * n..(d + 1) * n];
-                    for &i in &self.live {
-                        self.u_free[i] += coeff * column[i];
-                    }
-                }
-                let weight = w.dot(&self.u_free);
-                let scale = -gap / weight;
-                for &i in &self.live {
-                    self.q[i] += scale * self.u_free[i];
-                }
-                for (d, coeff) in w.entries() {
-                    for b in &mut self.modal {
-                        b.shift(d, scale * coeff);
-                    }
-                }
-                any = true;
-            }
-            if !any {
-                break;
-            }
-            projected = true;
-        }
-        if projected {
-            self.stats.projections += 1;
-        }
     }
 }
