@@ -46,10 +46,13 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 }
 
 /// Writes samples as CSV rows, each flushed as it is written, so the file holds every period
-/// recorded whatever stops the run; floats in shortest round-trip form, so two identical runs
-/// give identical files.
+/// recorded whatever stops the run; floats in shortest round-trip form (zmij, serde_json's own
+/// formatter: a fifth of the cost of `Display`), so two identical runs give identical files.
 pub struct TimeseriesWriter {
     out: BufWriter<File>,
+    /// The row being formatted.
+    row: String,
+    floats: zmij::Buffer,
 }
 
 impl TimeseriesWriter {
@@ -57,16 +60,13 @@ impl TimeseriesWriter {
     pub fn create(path: &Path) -> std::io::Result<Self> {
         let mut out = BufWriter::new(create_file(path)?);
         writeln!(out, "{CSV_HEADER}")?;
-        Ok(Self { out })
+        Ok(Self { out, row: String::with_capacity(512), floats: zmij::Buffer::new() })
     }
 
     /// Appends one row.
     pub fn write(&mut self, s: &Sample) -> std::io::Result<()> {
-        let f = &s.frame;
-        let c = &s.command;
-        writeln!(
-            self.out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        let (f, c) = (&s.frame, &s.command);
+        let floats = [
             f.t,
             f.rotor_x,
             f.rotor_y,
@@ -80,11 +80,22 @@ impl TimeseriesWriter {
             s.coil_current[1],
             c.current_x,
             c.current_y,
-            c.phase,
-            s.contact_iterations,
-            s.actuator_force[0],
-            s.actuator_force[1]
-        )?;
+        ];
+        self.row.clear();
+        for x in floats {
+            self.row.push_str(self.floats.format(x));
+            self.row.push(',');
+        }
+        let mut integers = itoa::Buffer::new();
+        self.row.push_str(integers.format(c.phase));
+        self.row.push(',');
+        self.row.push_str(integers.format(s.contact_iterations));
+        for x in s.actuator_force {
+            self.row.push(',');
+            self.row.push_str(self.floats.format(x));
+        }
+        self.row.push('\n');
+        self.out.write_all(self.row.as_bytes())?;
         self.out.flush()
     }
 
