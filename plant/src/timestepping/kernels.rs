@@ -117,6 +117,32 @@ pub fn axpy2(y: &mut [f64], a0: f64, x0: &[f64], a1: f64, x1: &[f64]) {
     }
 }
 
+/// y ← y + a x over whole lanes of four (both lengths a multiple of four).
+#[inline]
+pub fn axpy_lanes(y: &mut [f64], a: f64, x: &[f64]) {
+    let a = f64x4::splat(a);
+    match (y.as_chunks_mut::<4>().0, x.as_chunks::<4>().0) {
+        // One lane (up to four live DOFs, the rig's case) without the loop.
+        ([y], [x]) => *y = (f64x4::from(*y) + a * f64x4::from(*x)).to_array(),
+        (y, x) => {
+            for (y, x) in y.iter_mut().zip(x) {
+                *y = (f64x4::from(*y) + a * f64x4::from(*x)).to_array();
+            }
+        }
+    }
+}
+
+/// [`dot`] of two vectors over whole lanes of four (both lengths a multiple of four).
+#[inline]
+pub fn dot_lanes(a: &[f64], b: &[f64]) -> f64 {
+    let s = match (a.as_chunks::<4>().0, b.as_chunks::<4>().0) {
+        ([x], [y]) => f64x4::from(*x) * f64x4::from(*y),
+        (a, b) => a.iter().zip(b).fold(f64x4::ZERO, |s, (x, y)| s + f64x4::from(*x) * f64x4::from(*y)),
+    }
+    .to_array();
+    (s[0] + s[1]) + (s[2] + s[3])
+}
+
 /// Whether every value is finite: Σ 0·x stays zero unless some x is NaN or infinite.
 #[inline]
 pub fn all_finite(x: &[f64]) -> bool {

@@ -1,28 +1,71 @@
 //! Steps 3, 4 and 6 of a Moreau–Jean step (docs/numerics.md): the active set at the midpoint,
 //! the Delassus problem and its prox solution, and the drift projection. Everything here lives
-//! on the live DOFs (the dense DOFs and the DOFs links read), indexed by their position in
-//! `MoreauJean::live`: S⁻¹ w and M⁻¹ w of a row are vectors of that length.
+//! on the live DOFs (the dense DOFs and the DOFs links read): vectors over them, indexed by
+//! their position in `MoreauJean::live` and padded with zeros to whole lanes of four
+//! ([`LiveSpace`]), so that S⁻¹ w, G = Wᵀ S⁻¹ W and b are lane-wide products.
 
+use super::kernels::{axpy_lanes, dot_lanes};
 use super::{LinkImpulse, MoreauJean, StepError};
-use crate::contact::{ActiveLaw, LinkInput, SparseRow};
-use crate::linalg::axpy;
+use crate::contact::{ActiveLaw, LinkInput};
 
-/// Σ c · x[at[d]] over the row's entries, in entry order (the bits of `SparseRow::dot` on the
-/// full vector).
-#[inline]
-fn dot_live(row: &SparseRow, x: &[f64], at: &[usize]) -> f64 {
-    row.entries().fold(0.0, |s, (d, c)| s + c * x[at[d]])
+/// Buffers over the live DOFs, each `width` long: the live DOFs rounded up to four.
+#[derive(Debug, Clone, Default)]
+pub(super) struct LiveSpace {
+    /// Length of every vector [-].
+    width: usize,
+    /// S⁻¹ restricted to the live DOFs, one column of `width` per live DOF.
+    s_inv: Vec<f64>,
+    /// M⁻¹ restricted to the live DOFs, one column of `width` per live DOF.
+    mass_inv: Vec<f64>,
+    /// w of each active row, row after row.
+    rows: Vec<f64>,
+    /// S⁻¹ w of each active row, row after row.
+    s_inv_w: Vec<f64>,
+    /// u_free, u_n and W Λ on the live DOFs.
+    u_free: Vec<f64>,
+    u: Vec<f64>,
+    impulse: Vec<f64>,
+    /// M⁻¹ w of the projected row.
+    m_inv_w: Vec<f64>,
+}
+
+impl LiveSpace {
+    /// Buffers for `live` DOFs and at most `rows` active rows.
+    pub(super) fn new(live: usize, rows: usize) -> Self {
+        let width = live.div_ceil(4) * 4;
+        Self {
+            width,
+            s_inv: vec![0.0; live * width],
+            mass_inv: vec![0.0; live * width],
+            rows: vec![0.0; rows * width],
+            s_inv_w: vec![0.0; rows * width],
+            u_free: vec![0.0; width],
+            u: vec![0.0; width],
+            impulse: vec![0.0; width],
+            m_inv_w: vec![0.0; width],
+        }
+    }
+
+    /// Column `at` of a matrix over the live DOFs.
+    fn column(matrix: &[f64], width: usize, at: usize) -> &[f64] {
+        &matrix[at * width..(at + 1) * width]
+    }
+
+    /// Row `r`'s slot in `rows` or `s_inv_w`.
+    fn slot(&self, r: usize) -> std::ops::Range<usize> {
+        r * self.width..(r + 1) * self.width
+    }
 }
 
 impl MoreauJean {
-    /// S⁻¹ and M⁻¹ on the live DOFs, column by column (`live × live`), from the operators.
+    /// S⁻¹ and M⁻¹ on the live DOFs, column by column, from the operators.
     pub(super) fn live_operators(&mut self) {
-        let (n, l) = (self.q.len(), self.live.len());
+        let (n, w) = (self.q.len(), self.space.width);
         let (s_inv, m_inv) = (self.ops.s_inv.as_slice(), self.mass_inv.as_slice());
         for (j, &dj) in self.live.iter().enumerate() {
             for (i, &di) in self.live.iter().enumerate() {
-                self.s_inv_live[j * l + i] = s_inv[dj * n + di];
-                self.mass_inv_live[j * l + i] = m_inv[dj * n + di];
+                self.space.s_inv[j * w + i] = s_inv[dj * n + di];
+                self.space.mass_inv[j * w + i] = m_inv[dj * n + di];
             }
         }
     }
@@ -55,23 +98,29 @@ impl MoreauJean {
         }
         self.stats.steps_with_laws += 1;
         self.problem.reset(m);
-        // S⁻¹ w for each row on the live DOFs, then G and b.
-        let l = self.live.len();
+        // w, S⁻¹ w of each row on the live DOFs, then G and b.
+        let space = &mut self.space;
+        for (&d, (uf, u)) in self.live.iter().zip(space.u_free.iter_mut().zip(space.u.iter_mut())) {
+            (*uf, *u) = (self.u_free[d], self.u[d]);
+        }
         for (r, row) in self.rows.iter().enumerate() {
-            let out = &mut self.s_inv_w[r * l..(r + 1) * l];
-            out.fill(0.0);
+            let slot = space.slot(r);
+            space.rows[slot.clone()].fill(0.0);
+            space.s_inv_w[slot.clone()].fill(0.0);
             for (d, c) in row.entries() {
                 let at = self.live_at[d];
-                axpy(out, c, &self.s_inv_live[at * l..(at + 1) * l]);
+                space.rows[slot.start + at] = c;
+                axpy_lanes(&mut space.s_inv_w[slot.clone()], c, LiveSpace::column(&space.s_inv, space.width, at));
             }
         }
-        for (i, row) in self.rows.iter().enumerate() {
+        for i in 0..m {
+            let w = &space.rows[space.slot(i)];
             for j in 0..m {
-                self.problem.delassus[i * m + j] = dot_live(row, &self.s_inv_w[j * l..(j + 1) * l], &self.live_at);
+                self.problem.delassus[i * m + j] = dot_lanes(w, &space.s_inv_w[space.slot(j)]);
             }
             let w_tilde = self.rheonomic[i];
-            self.problem.free_velocity[i] = row.dot(&self.u_free) + w_tilde;
-            self.problem.velocity_before[i] = row.dot(&self.u) + w_tilde;
+            self.problem.free_velocity[i] = dot_lanes(w, &space.u_free) + w_tilde;
+            self.problem.velocity_before[i] = dot_lanes(w, &space.u) + w_tilde;
         }
         // Warm start from each link's impulses of its last active step.
         for (&index, law) in self.active_links.iter().zip(&self.laws) {
@@ -125,7 +174,7 @@ impl MoreauJean {
     /// moved since they were last looked at. A link is not looked at again for its own
     /// projection: that is exact to second order in Δq (docs/numerics.md, "Drift projection").
     pub(super) fn project(&mut self, omega: f64) {
-        let (l, k) = (self.live.len(), self.links.len());
+        let k = self.links.len();
         let mut projected = false;
         self.unchecked.fill(true);
         for _sweep in 0..3 {
@@ -140,15 +189,15 @@ impl MoreauJean {
                 };
                 let w = link.constraint(&input).rows[0];
                 // M⁻¹ w on the live DOFs.
-                let m_inv_w = &mut self.m_inv_w;
-                m_inv_w.fill(0.0);
+                let space = &mut self.space;
+                space.m_inv_w.fill(0.0);
                 for (d, coeff) in w.entries() {
-                    let at = self.live_at[d];
-                    axpy(m_inv_w, coeff, &self.mass_inv_live[at * l..(at + 1) * l]);
+                    let column = LiveSpace::column(&space.mass_inv, space.width, self.live_at[d]);
+                    axpy_lanes(&mut space.m_inv_w, coeff, column);
                 }
-                let weight = dot_live(&w, m_inv_w, &self.live_at);
+                let weight = w.entries().fold(0.0, |s, (d, c)| s + c * space.m_inv_w[self.live_at[d]]);
                 let scale = -gap / weight;
-                for (&i, &x) in self.live.iter().zip(m_inv_w.iter()) {
+                for (&i, &x) in self.live.iter().zip(&space.m_inv_w) {
                     self.q[i] += scale * x;
                 }
                 for b in &mut self.modal {
@@ -166,6 +215,31 @@ impl MoreauJean {
         }
         if projected {
             self.stats.projections += 1;
+        }
+    }
+
+    /// Step 5 on the live DOFs: u = u_free + Σ Λ_r S⁻¹ w_r, and W Λ into `generalised_impulse`
+    /// for the modal blocks (overwritten on every live DOF).
+    pub(super) fn apply_impulses(&mut self) {
+        let space = &mut self.space;
+        if self.rows.is_empty() {
+            for &i in &self.live {
+                self.u[i] = self.u_free[i];
+            }
+            return;
+        }
+        space.impulse.fill(0.0);
+        for r in 0..self.rows.len() {
+            let lambda = self.problem.impulse[r];
+            if lambda != 0.0 {
+                let slot = space.slot(r);
+                axpy_lanes(&mut space.u_free, lambda, &space.s_inv_w[slot.clone()]);
+                axpy_lanes(&mut space.impulse, lambda, &space.rows[slot]);
+            }
+        }
+        for (at, &i) in self.live.iter().enumerate() {
+            self.u[i] = space.u_free[at];
+            self.generalised_impulse[i] = space.impulse[at];
         }
     }
 }

@@ -23,6 +23,7 @@ mod system;
 
 use free_flight::ModalBlock;
 pub use free_flight::{FreeFlight, MODAL_MAX_DOFS, MODAL_MIN_DOFS};
+use laws::LiveSpace;
 use operators::{build_operators, modal_blocks, Operators};
 pub use parameters::{Statistics, StepError, TimeSteppingParameters};
 pub use system::{Excitation, LinearSystem, SmoothForces, Unbalance};
@@ -74,10 +75,8 @@ pub struct MoreauJean {
     live: Vec<usize>,
     /// Position of each DOF in `live` (`usize::MAX` for a DOF a modal block holds alone).
     live_at: Vec<usize>,
-    /// S⁻¹ on the live DOFs, column-major `live × live`.
-    s_inv_live: Vec<f64>,
-    /// M⁻¹ on the live DOFs, column-major `live × live`.
-    mass_inv_live: Vec<f64>,
+    /// S⁻¹, M⁻¹ and the laws' vectors on the live DOFs.
+    space: LiveSpace,
     /// The full (q, u), rebuilt from the modal state on first request after a step.
     full: OnceCell<(Vec<f64>, Vec<f64>)>,
     t0: f64,
@@ -92,10 +91,6 @@ pub struct MoreauJean {
     laws: Vec<ActiveLaw>,
     rows: Vec<SparseRow>,
     rheonomic: Vec<f64>,
-    /// S⁻¹ w of each active row on the live DOFs, row after row.
-    s_inv_w: Vec<f64>,
-    /// M⁻¹ w of the projected row on the live DOFs.
-    m_inv_w: Vec<f64>,
     /// Links × links: whether projecting the first moves DOFs the second reads.
     projection_couples: Vec<bool>,
     /// Per link: its gap is to be looked at in the projection's current sweep.
@@ -147,7 +142,7 @@ impl MoreauJean {
         let live: Vec<usize> = (0..n).filter(|&d| !in_modal(d) || read.binary_search(&d).is_ok()).collect();
         let mut live_at = vec![usize::MAX; n];
         live.iter().enumerate().for_each(|(at, &d)| live_at[d] = at);
-        let l = live.len();
+        let space = LiveSpace::new(live.len(), 2 * links.len());
         let dense_map = (!modal.is_empty()).then(|| {
             let p = dense.len();
             DMatrix::from_fn(p, 2 * p, |i, j| ops.free_map[(dense[i], if j < p { dense[j] } else { n + dense[j - p] })])
@@ -172,8 +167,7 @@ impl MoreauJean {
             dense_input,
             live,
             live_at,
-            s_inv_live: vec![0.0; l * l],
-            mass_inv_live: vec![0.0; l * l],
+            space,
             full: OnceCell::new(),
             t0: 0.0,
             step: 0,
@@ -186,8 +180,6 @@ impl MoreauJean {
             laws: Vec::with_capacity(links.len()),
             rows: Vec::with_capacity(max_rows),
             rheonomic: Vec::with_capacity(max_rows),
-            s_inv_w: vec![0.0; max_rows * l],
-            m_inv_w: vec![0.0; l],
             projection_couples: Vec::new(),
             unchecked: vec![true; links.len()],
             inputs: Vec::with_capacity(ops_columns),
@@ -381,21 +373,7 @@ impl MoreauJean {
         // 3.–4. Active set at the midpoint, Delassus problem, prox solver.
         self.solve_laws(omega, t_n)?;
         // 5. New velocities and positions.
-        for &i in &self.live {
-            self.u[i] = self.u_free[i];
-        }
-        let l = self.live.len();
-        for r in 0..self.rows.len() {
-            let lambda = self.problem.impulse[r];
-            if lambda != 0.0 {
-                for (&i, &s) in self.live.iter().zip(&self.s_inv_w[r * l..(r + 1) * l]) {
-                    self.u[i] += lambda * s;
-                }
-                for (d, c) in self.rows[r].entries() {
-                    self.generalised_impulse[d] += lambda * c;
-                }
-            }
-        }
+        self.apply_impulses();
         // W Λ on each modal block's read DOFs, in one pass over its modes.
         for b in &mut self.modal {
             b.take_impulses(&mut self.generalised_impulse);
