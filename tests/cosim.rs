@@ -200,3 +200,29 @@ fn a_killed_controller_leaves_no_service_behind() {
     assert_eq!(prefix_of(&dir), prefix);
     assert_eq!(protocol::ipc::services_under(&prefix).unwrap(), Vec::<String>::new());
 }
+
+#[test]
+fn on_one_cpu_a_busy_polling_wait_is_warned_of_and_the_run_still_matches() {
+    // Measured: under a one-CPU affinity the two processes share the core, and with the hybrid
+    // wait the active reference run took 11.0 s instead of 1.2 s.
+    let dir = temp_dir("one-cpu");
+    let mut ran = Vec::new();
+    for wait in ["hybrid", "block"] {
+        let out = dir.join(wait);
+        let args = active(&out, &[&SHORT[..], &["--wait", wait, "--force"]].concat());
+        let child = Command::new("taskset")
+            .args(["-c", "0"])
+            .arg(bin("rubsim"))
+            .args(&args)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("taskset");
+        let o = watchdog(child, Duration::from_secs(120));
+        assert!(o.status.success(), "{wait}: {}", stderr(&o));
+        let warned = stderr(&o).contains("only 1 CPU is available to this run");
+        assert_eq!(warned, wait == "hybrid", "{wait}: {}", stderr(&o));
+        ran.push(std::fs::read(out.join("sync.log")).unwrap());
+    }
+    assert_eq!(ran[0], ran[1], "the wait mode changed the run");
+}

@@ -144,7 +144,14 @@ fn stream_round_trips(mut tx: impl Write, mut rx: impl Read) -> Vec<u64> {
         .collect()
 }
 
+/// The round trips, measured on a thread of their own: its pinning to core 0 must not pass to
+/// the processes later tables start (a child inherits its parent thread's CPU set, and two
+/// spinning processes on one core run ten times slower).
 fn ipc_table() {
+    std::thread::spawn(ipc_round_trips).join().expect("round trips");
+}
+
+fn ipc_round_trips() {
     println!("\n## Lock-step round trip of one period ({ROUND_TRIPS} periods, plant side on core 0, peer on core 1)\n");
     println!("| transport | median µs | p99 µs |");
     println!("|---|---|---|");

@@ -62,10 +62,27 @@ pub fn run_prefix() -> String {
 
 /// Where each process runs: different cores when there are two.
 fn cores() -> (Option<usize>, Option<usize>) {
-    match std::thread::available_parallelism().map_or(1, |n| n.get()) {
+    match available_cpus() {
         n if n >= 2 => (Some(0), Some(1)),
         _ => (None, None),
     }
+}
+
+/// CPUs this process may run on (its affinity mask, a container's quota).
+fn available_cpus() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// What to tell the user when the two processes must share one CPU and busy-poll on it: each
+/// spins while the other cannot run (the active reference run takes about nine times as long).
+fn shared_cpu_warning(cpus: usize, wait: protocol::ipc::WaitMode) -> Option<String> {
+    (cpus < 2 && wait != protocol::ipc::WaitMode::Block).then(|| {
+        format!(
+            "only {cpus} CPU is available to this run, so the plant and the controller share it, and the `{}` wait \
+             busy-polls on it; `--wait block` is the faster choice here",
+            wait.name()
+        )
+    })
 }
 
 /// Lines of a process's standard error kept for the diagnosis; all of them go to its log file.
@@ -199,6 +216,9 @@ pub fn run_two_process(
         None => sibling("rubsim-controller")?,
     };
     let (plant_cpu, controller_cpu) = if options.pin { cores() } else { (None, None) };
+    if let Some(warning) = shared_cpu_warning(available_cpus(), options.wait) {
+        eprintln!("warning: {warning}");
+    }
     let common = |cpu: Option<usize>| {
         let mut a = vec!["--service".to_string(), prefix.clone(), "--wait".into(), options.wait.name().into()];
         a.extend(["--peer-timeout".into(), options.peer_timeout.as_secs_f64().to_string()]);
@@ -323,5 +343,19 @@ async fn supervise(mut plant: Process, mut controller: Process, out: &Path) -> a
             }
             anyhow::bail!(message)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use protocol::ipc::WaitMode;
+
+    #[test]
+    fn a_shared_cpu_is_warned_of_only_for_the_busy_polling_waits() {
+        assert!(shared_cpu_warning(1, WaitMode::Hybrid).is_some_and(|w| w.contains("`hybrid` wait")));
+        assert!(shared_cpu_warning(1, WaitMode::Spin).is_some());
+        assert_eq!(shared_cpu_warning(1, WaitMode::Block), None);
+        assert_eq!(shared_cpu_warning(2, WaitMode::Spin), None);
     }
 }

@@ -43,7 +43,8 @@ pub fn tighten_timer_slack() -> io::Result<()> {
     Ok(())
 }
 
-/// Pins the calling process to CPU core `cpu`, or says why the system refused.
+/// Pins the calling thread to CPU core `cpu` (the threads and processes it starts later inherit
+/// the pinning), or says why the system refused.
 pub fn pin_to_cpu(cpu: usize) -> io::Result<()> {
     // SAFETY: a zeroed cpu_set_t is a valid empty set; CPU_SET writes inside it for a cpu below
     // its bit count (checked), and sched_setaffinity only reads it.
