@@ -5,38 +5,33 @@
 
 use wide::f64x4;
 
-/// Four values from a chunk of four.
+/// Lanes of four of a slice and its tail of fewer than four.
 #[inline(always)]
-fn load(x: &[f64]) -> f64x4 {
-    let x: [f64; 4] = x.try_into().expect("a chunk of four");
-    f64x4::from(x)
+fn lanes(x: &[f64]) -> (&[[f64; 4]], &[f64]) {
+    x.as_chunks::<4>()
 }
 
 /// Σ a_j b_j as four interleaved partial sums s_{j mod 4}, combined as (s0 + s1) + (s2 + s3),
 /// plus the tail (fewer than four terms) summed in order.
 #[inline]
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).fold(0.0, |t, (x, y)| t + x * y);
-    let mut s = f64x4::ZERO;
-    for (x, y) in ca.zip(cb) {
-        s += load(x) * load(y);
-    }
-    let s = s.to_array();
+    let ((ca, ta), (cb, tb)) = (lanes(a), lanes(b));
+    let tail: f64 = ta.iter().zip(tb).fold(0.0, |t, (x, y)| t + x * y);
+    let s = ca.iter().zip(cb).fold(f64x4::ZERO, |s, (x, y)| s + f64x4::from(*x) * f64x4::from(*y)).to_array();
     (s[0] + s[1]) + (s[2] + s[3]) + tail
 }
 
 /// (a · x, b · x) in one pass over x, each summed as [`dot`] sums it.
 #[inline]
 pub fn dot2(a: &[f64], b: &[f64], x: &[f64]) -> (f64, f64) {
-    let (ca, cb, cx) = (a.chunks_exact(4), b.chunks_exact(4), x.chunks_exact(4));
-    let tail = |c: &[f64]| c.iter().zip(cx.remainder()).fold(0.0, |t, (p, q)| t + p * q);
-    let (tail_a, tail_b) = (tail(ca.remainder()), tail(cb.remainder()));
+    let ((ca, ta), (cb, tb), (cx, tx)) = (lanes(a), lanes(b), lanes(x));
+    let tail = |t: &[f64]| t.iter().zip(tx).fold(0.0, |s, (p, q)| s + p * q);
+    let (tail_a, tail_b) = (tail(ta), tail(tb));
     let (mut s, mut t) = (f64x4::ZERO, f64x4::ZERO);
-    for ((p, q), y) in ca.zip(cb).zip(cx) {
-        let y = load(y);
-        s += load(p) * y;
-        t += load(q) * y;
+    for ((p, q), y) in ca.iter().zip(cb).zip(cx) {
+        let y = f64x4::from(*y);
+        s += f64x4::from(*p) * y;
+        t += f64x4::from(*q) * y;
     }
     let (s, t) = (s.to_array(), t.to_array());
     ((s[0] + s[1]) + (s[2] + s[3]) + tail_a, (t[0] + t[1]) + (t[2] + t[3]) + tail_b)
@@ -60,31 +55,26 @@ impl Rotation {
     /// ξ ← (a ξ − b η) + …, η ← (a η + b ξ) + ….
     #[inline]
     pub fn advance(&self, state: &mut [f64], terms: &[(&[f64], f64)]) {
-        let n = state.len();
-        let whole = n - n % 4;
-        let (w4, d4, c4) =
-            (state[..whole].chunks_exact_mut(4), self.diagonal.chunks_exact(4), self.cross.chunks_exact(4));
-        let modes = w4.zip(d4).zip(c4);
+        let whole = state.len() - state.len() % 4;
+        let (d4, c4) = (lanes(&self.diagonal).0, lanes(&self.cross).0);
+        let modes = state.as_chunks_mut::<4>().0.iter_mut().zip(d4).zip(c4);
         match *terms {
-            [] => modes.for_each(|((w, d), c)| w.copy_from_slice(&rotated(w, d, c).to_array())),
+            [] => modes.for_each(|((w, d), c)| *w = rotated(w, d, c).to_array()),
             [(x0, a0), (x1, a1)] => {
                 let (a0, a1) = (f64x4::splat(a0), f64x4::splat(a1));
-                for ((((w, d), c), x0), x1) in modes.zip(x0.chunks_exact(4)).zip(x1.chunks_exact(4)) {
-                    let next = rotated(w, d, c) + a0 * load(x0) + a1 * load(x1);
-                    w.copy_from_slice(&next.to_array());
+                for ((((w, d), c), x0), x1) in modes.zip(lanes(x0).0).zip(lanes(x1).0) {
+                    *w = (rotated(w, d, c) + a0 * f64x4::from(*x0) + a1 * f64x4::from(*x1)).to_array();
                 }
             }
             _ => {
                 for (k, ((w, d), c)) in modes.enumerate() {
-                    let at = 4 * k;
-                    let next =
-                        terms.iter().fold(rotated(w, d, c), |s, &(x, a)| s + f64x4::splat(a) * load(&x[at..at + 4]));
-                    w.copy_from_slice(&next.to_array());
+                    let add = |s: f64x4, &(x, a): &(&[f64], f64)| s + f64x4::splat(a) * f64x4::from(lanes(x).0[k]);
+                    *w = terms.iter().fold(rotated(w, d, c), add).to_array();
                 }
             }
         }
         // An odd number of modes leaves one (ξ, η) pair.
-        for k in (whole..n).step_by(2) {
+        for k in (whole..state.len()).step_by(2) {
             let (x, y) = (state[k], state[k + 1]);
             let (a, b) = (self.diagonal[k], self.cross[k + 1]);
             state[k] = terms.iter().fold(a * x - b * y, |s, &(v, amp)| s + amp * v[k]);
@@ -96,23 +86,20 @@ impl Rotation {
 /// diagonal ∘ w + cross ∘ swap(w) on two modes: (a ξ + (−b) η, a η + b ξ), which are
 /// a ξ − b η and b ξ + a η bit for bit.
 #[inline(always)]
-fn rotated(w: &[f64], d: &[f64], c: &[f64]) -> f64x4 {
+fn rotated(w: &[f64; 4], d: &[f64; 4], c: &[f64; 4]) -> f64x4 {
     let swapped = f64x4::from([w[1], w[0], w[3], w[2]]);
-    load(d) * load(w) + load(c) * swapped
+    f64x4::from(*d) * f64x4::from(*w) + f64x4::from(*c) * swapped
 }
 
 /// y ← y + a0 x0 + a1 x1, element by element (the bits of two successive axpys).
 #[inline]
 pub fn axpy2(y: &mut [f64], a0: f64, x0: &[f64], a1: f64, x1: &[f64]) {
-    let n = y.len();
-    let whole = n - n % 4;
+    let whole = y.len() - y.len() % 4;
     let (s0, s1) = (f64x4::splat(a0), f64x4::splat(a1));
-    let chunks = y[..whole].chunks_exact_mut(4).zip(x0.chunks_exact(4)).zip(x1.chunks_exact(4));
-    for ((y, x0), x1) in chunks {
-        let next = load(y) + s0 * load(x0) + s1 * load(x1);
-        y.copy_from_slice(&next.to_array());
+    for ((y, x0), x1) in y.as_chunks_mut::<4>().0.iter_mut().zip(lanes(x0).0).zip(lanes(x1).0) {
+        *y = (f64x4::from(*y) + s0 * f64x4::from(*x0) + s1 * f64x4::from(*x1)).to_array();
     }
-    for k in whole..n {
+    for k in whole..y.len() {
         y[k] = y[k] + a0 * x0[k] + a1 * x1[k];
     }
 }
@@ -146,10 +133,10 @@ pub fn dot_lanes(a: &[f64], b: &[f64]) -> f64 {
 /// Whether every value is finite: Σ 0·x stays zero unless some x is NaN or infinite.
 #[inline]
 pub fn all_finite(x: &[f64]) -> bool {
-    let chunks = x.chunks_exact(4);
-    let tail = chunks.remainder().iter().fold(0.0, |s, v| s + 0.0 * v);
-    let lanes = chunks.fold(f64x4::ZERO, |s, v| s + f64x4::ZERO * load(v)).to_array();
-    (lanes[0] + lanes[1] + lanes[2] + lanes[3] + tail) == 0.0
+    let (chunks, tail) = lanes(x);
+    let tail = tail.iter().fold(0.0, |s, v| s + 0.0 * v);
+    let sum = chunks.iter().fold(f64x4::ZERO, |s, v| s + f64x4::ZERO * f64x4::from(*v)).to_array();
+    (sum[0] + sum[1] + sum[2] + sum[3] + tail) == 0.0
 }
 
 #[cfg(test)]
@@ -195,6 +182,27 @@ mod tests {
             Rotation::new(&re, &im).advance(&mut three, &[(&x0, a0), (&x1, a1), (&x1, 0.0)]);
             let plus_zero: Vec<f64> = scalar.iter().zip(&x1).map(|(s, x)| s + 0.0 * x).collect();
             prop_assert_eq!(bits(&three), bits(&plus_zero));
+            let mut free = w.clone();
+            Rotation::new(&re, &im).advance(&mut free, &[]);
+            let rotated: Vec<f64> = (0..14)
+                .map(|j| {
+                    let (k, x, y) = (j / 2, w[j - j % 2], w[j - j % 2 + 1]);
+                    if j % 2 == 0 { re[k] * x - im[k] * y } else { im[k] * x + re[k] * y }
+                })
+                .collect();
+            prop_assert_eq!(bits(&free), bits(&rotated));
+        }
+
+        #[test]
+        fn lane_kernels_are_the_general_ones_on_whole_lanes(
+            a in values(12), b in values(12), s in -1.0f64..1.0, lanes in 1usize..=3,
+        ) {
+            let (a, b) = (&a[..4 * lanes], &b[..4 * lanes]);
+            prop_assert_eq!(dot_lanes(a, b).to_bits(), dot(a, b).to_bits());
+            let mut y = a.to_vec();
+            axpy_lanes(&mut y, s, b);
+            let scalar: Vec<f64> = a.iter().zip(b).map(|(y, x)| y + s * x).collect();
+            prop_assert_eq!(bits(&y), bits(&scalar));
         }
 
         #[test]
