@@ -264,16 +264,28 @@ fn ensure_summary(
     if out.join("summary.json").is_file() {
         return Ok(());
     }
-    let samples = plant::record::read_timeseries(&out.join("timeseries.csv")).unwrap_or_default();
-    let error = format!("{error} (summary written by the orchestrator from {} recorded periods)", samples.len());
-    let summary = Summary::of_recorded(s, scenario_file, transport, &samples, error, wall_s);
+    // The rows up to the first one that cannot be read, one at a time (memory constant in t_end).
+    let rows = plant::record::timeseries_rows(&out.join("timeseries.csv")).into_iter().flatten().map_while(Result::ok);
+    let summary = Summary::of_recorded(s, scenario_file, transport, rows, error.to_string(), wall_s);
     plant::record::write_json(&out.join("summary.json"), &summary)?;
     Ok(())
 }
 
-/// Periods recorded so far: the complete rows of `timeseries.csv`.
+/// Periods recorded so far: the complete rows of `timeseries.csv`, counted through a buffer of
+/// fixed size (memory constant in t_end).
 fn recorded_periods(out: &Path) -> usize {
-    std::fs::read(out.join("timeseries.csv")).map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count().saturating_sub(1))
+    let Ok(file) = std::fs::File::open(out.join("timeseries.csv")) else { return 0 };
+    let mut input = std::io::BufReader::with_capacity(1 << 16, file);
+    let mut lines = 0;
+    while let Ok(chunk) = std::io::BufRead::fill_buf(&mut input) {
+        if chunk.is_empty() {
+            break;
+        }
+        lines += chunk.iter().filter(|&&c| c == b'\n').count();
+        let n = chunk.len();
+        std::io::BufRead::consume(&mut input, n);
+    }
+    lines.saturating_sub(1)
 }
 
 /// What ended first.
@@ -316,11 +328,13 @@ async fn supervise(mut plant: Process, mut controller: Process, out: &Path) -> a
             (plant.end(SECOND_GRACE).await, c)
         }
     };
+    if p.ok && c.ok {
+        return Ok(());
+    }
     let periods = recorded_periods(out);
     let said = |e: &Ended| if e.tail.is_empty() { String::new() } else { format!(": {}", e.tail) };
     match (p.ok, c.ok, first) {
-        (true, true, _) => Ok(()),
-        (true, false, _) => {
+        (true, _, _) => {
             anyhow::bail!("the {controller_name} process {} after the plant finished{}", c.status, said(&c))
         }
         (false, _, First::Controller) if c.code == Some(0) => anyhow::bail!(

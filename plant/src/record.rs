@@ -3,7 +3,7 @@
 //! hold everything recorded until then.
 
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::{BufRead, BufWriter, Write};
 use std::path::Path;
 use std::time::Instant;
 
@@ -11,7 +11,7 @@ use protocol::sync_log::{scenario_hash, LogHeader, LogRecord, LogWriter};
 use protocol::PROTOCOL_VERSION;
 use serde::{Deserialize, Serialize};
 
-use crate::metrics::{compute, Accumulator, MetricWindows, RunMetrics};
+use crate::metrics::{Accumulator, MetricWindows, RunMetrics};
 use crate::pacing::RealtimeReport;
 use crate::rig::Rig;
 use crate::run::Sample;
@@ -26,6 +26,16 @@ pub const CSV_HEADER: &str =
     "t_s,rotor_x_m,rotor_y_m,ring_x_m,ring_y_m,shaft_max_deflection_m,contact_force_n,stop_force_n,\
 encoder_angle_rad,coil_current_x_a,coil_current_y_a,command_x_a,command_y_a,phase,contact_iterations,\
 actuator_force_x_n,actuator_force_y_n";
+
+/// The columns of [`CSV_HEADER`].
+const CSV_COLUMNS: usize = {
+    let (header, mut commas, mut i) = (CSV_HEADER.as_bytes(), 0, 0);
+    while i < header.len() {
+        commas += (header[i] == b',') as usize;
+        i += 1;
+    }
+    commas + 1
+};
 
 /// Creates (or truncates) a file of a run for writing, refusing to follow a symbolic link: a link
 /// planted in a run directory cannot redirect the run's output out of it.
@@ -262,47 +272,69 @@ impl Recorder {
 /// The samples of a `timeseries.csv` up to its last complete row: what a run recorded before it
 /// stopped (rows are flushed one by one; a row cut by a kill has no line end and is left out).
 pub fn read_timeseries(path: &Path) -> std::io::Result<Vec<Sample>> {
-    let text = std::fs::read_to_string(path)?;
-    let bad = |row: usize, what: &str| {
-        std::io::Error::new(std::io::ErrorKind::InvalidData, format!("{} row {row}: {what}", path.display()))
+    timeseries_rows(path)?.collect()
+}
+
+/// The samples of a `timeseries.csv` one row at a time, as [`read_timeseries`] reads them, in
+/// memory of one row however long the run was.
+pub fn timeseries_rows(path: &Path) -> std::io::Result<impl Iterator<Item = std::io::Result<Sample>>> {
+    let mut input = std::io::BufReader::new(File::open(path)?);
+    let name = path.display().to_string();
+    let bad = move |row: u64, what: &str| {
+        std::io::Error::new(std::io::ErrorKind::InvalidData, format!("{name} row {row}: {what}"))
     };
-    let mut lines = text.split_inclusive('\n');
-    if lines.next().map(str::trim_end) != Some(CSV_HEADER) {
+    let mut line = String::new();
+    input.read_line(&mut line)?;
+    if line.trim_end() != CSV_HEADER {
         return Err(bad(0, "not a rubsim time series (header differs)"));
     }
-    let mut samples = Vec::new();
-    for (k, line) in lines.filter(|l| l.ends_with('\n')).enumerate() {
-        let v: Vec<f64> = line
-            .trim_end()
-            .split(',')
-            .map(str::parse)
-            .collect::<Result<_, _>>()
-            .map_err(|_| bad(k + 1, "not a number"))?;
-        if v.len() != CSV_HEADER.split(',').count() {
-            return Err(bad(k + 1, "wrong number of columns"));
+    let mut k = 0;
+    Ok(std::iter::from_fn(move || {
+        line.clear();
+        match input.read_line(&mut line) {
+            Err(e) => Some(Err(e)),
+            Ok(_) if !line.ends_with('\n') => None,
+            Ok(_) => {
+                k += 1;
+                Some(parse_row(&line, k - 1).map_err(|what| bad(k, what)))
+            }
         }
-        let k = k as u64;
-        samples.push(Sample {
-            frame: protocol::SensorFrame {
-                k,
-                t: v[0],
-                rotor_x: v[1],
-                rotor_y: v[2],
-                ring_x: v[3],
-                ring_y: v[4],
-                encoder_angle: v[8],
-            },
-            shaft_deflection: v[5],
-            contact_force: v[6],
-            stop_force: v[7],
-            coil_current: [v[9], v[10]],
-            actuator_force: [v[15], v[16]],
-            command: protocol::ActuatorCommand { k, current_x: v[11], current_y: v[12], phase: v[13] as u64 },
-            held: false,
-            contact_iterations: v[14] as usize,
-        });
+    })
+    .scan(false, |failed, row| {
+        // Nothing after the first error.
+        (!std::mem::replace(failed, row.is_err())).then_some(row)
+    }))
+}
+
+/// Row `k` (from 0) of `timeseries.csv` as a sample, or what is wrong with it.
+fn parse_row(line: &str, k: u64) -> Result<Sample, &'static str> {
+    let mut v = [0.0; CSV_COLUMNS];
+    let mut fields = line.trim_end().split(',');
+    for x in &mut v {
+        *x = fields.next().ok_or("wrong number of columns")?.parse().map_err(|_| "not a number")?;
     }
-    Ok(samples)
+    if fields.next().is_some() {
+        return Err("wrong number of columns");
+    }
+    Ok(Sample {
+        frame: protocol::SensorFrame {
+            k,
+            t: v[0],
+            rotor_x: v[1],
+            rotor_y: v[2],
+            ring_x: v[3],
+            ring_y: v[4],
+            encoder_angle: v[8],
+        },
+        shaft_deflection: v[5],
+        contact_force: v[6],
+        stop_force: v[7],
+        coil_current: [v[9], v[10]],
+        actuator_force: [v[15], v[16]],
+        command: protocol::ActuatorCommand { k, current_x: v[11], current_y: v[12], phase: v[13] as u64 },
+        held: false,
+        contact_iterations: v[14] as usize,
+    })
 }
 
 impl Summary {
@@ -337,30 +369,38 @@ impl Summary {
     }
 
     /// The summary of a run whose plant process died before writing its own: the metrics of the
-    /// `samples` it recorded, status failed with `error`, solver statistics unknown (0).
+    /// `samples` it recorded (streamed, as the run's own accumulator takes them), status failed
+    /// with `error`, solver statistics unknown (0).
     pub fn of_recorded(
         s: &Scenario,
         scenario_file: &Path,
         transport: &str,
-        samples: &[Sample],
+        samples: impl IntoIterator<Item = Sample>,
         error: String,
         wall_s: f64,
     ) -> Self {
-        let simulated_s = samples.len() as f64 * s.timing.dt_controller;
+        let mut metrics = Accumulator::new(MetricWindows::of(s));
+        let (mut periods, mut max_contact_iterations) = (0u64, 0);
+        for sample in samples {
+            metrics.push(&sample);
+            periods += 1;
+            max_contact_iterations = max_contact_iterations.max(sample.contact_iterations);
+        }
+        let simulated_s = periods as f64 * s.timing.dt_controller;
         let performance = Performance {
             wall_s,
             simulated_s,
             real_time_factor: simulated_s / wall_s,
-            plant_steps: samples.len() as u64 * s.steps_per_period(),
+            plant_steps: periods * s.steps_per_period(),
             plant_dofs: 0,
             rotor_fe_dofs: 0,
             steps_with_contact: 0,
-            max_contact_iterations: samples.iter().map(|x| x.contact_iterations).max().unwrap_or(0),
+            max_contact_iterations,
             mean_contact_iterations: 0.0,
             projections: 0,
         };
-        let metrics = compute(samples, &MetricWindows::of(s));
-        Self::new(s, scenario_file, transport, Some(error), metrics, performance, "orchestrator")
+        let error = format!("{error} (summary written by the orchestrator from {periods} recorded periods)");
+        Self::new(s, scenario_file, transport, Some(error), metrics.finish(), performance, "orchestrator")
     }
 
     /// Reads `dir/summary.json`.
@@ -424,5 +464,29 @@ mod tests {
         assert_eq!(back, samples);
         let x = 5.0 / 3.0;
         assert_eq!(back[4].actuator_force, [123.456 * x, -1.0 / (7.0 * x)]);
+    }
+
+    /// A row cut by a kill (no line end) is left out; a row that is not numbers ends the rows
+    /// with an error naming it, after the rows before it.
+    #[test]
+    fn the_rows_stop_at_a_cut_row_and_at_a_bad_one() {
+        let dir = std::env::temp_dir().join(format!("rubsim-record-rows-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("timeseries.csv");
+        let row = |t: f64| format!("{t}{}\n", ",0".repeat(CSV_COLUMNS - 1));
+        let rows = |text: String| {
+            std::fs::write(&path, text).unwrap();
+            timeseries_rows(&path).unwrap().map(|r| r.map(|s| s.frame.t).map_err(|e| e.to_string())).collect::<Vec<_>>()
+        };
+        let cut = rows(format!("{CSV_HEADER}\n{}{}0.0002,1", row(0.0), row(1e-4)));
+        assert_eq!(cut, vec![Ok(0.0), Ok(1e-4)]);
+        let bad = rows(format!("{CSV_HEADER}\n{}{}{}", row(0.0), row(1e-4).replace(",0,", ",x,"), row(2e-4)));
+        assert_eq!(bad.len(), 2, "{bad:?}");
+        assert!(bad[1].as_ref().is_err_and(|e| e.ends_with("timeseries.csv row 2: not a number")), "{bad:?}");
+        let short = rows(format!("{CSV_HEADER}\n0.0,1\n"));
+        assert!(short[0].as_ref().is_err_and(|e| e.ends_with("row 1: wrong number of columns")), "{short:?}");
+        std::fs::write(&path, "t,x\n").unwrap();
+        assert!(timeseries_rows(&path).is_err_and(|e| e.to_string().contains("header differs")));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
