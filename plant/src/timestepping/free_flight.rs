@@ -76,27 +76,25 @@ fn output(values: impl Iterator<Item = C64>) -> Vec<f64> {
 }
 
 /// state ← state + Σ a r_d over the terms (d, a) whose DOF has a response r_d, in term order
-/// (the bits of successive axpys); false if none has. At most four terms.
+/// (the bits of successive axpys, taken two at a time in one pass); false if none has.
 fn add_responses(
     state: &mut [f64],
     responses: &[(usize, Vec<f64>)],
     terms: impl IntoIterator<Item = (usize, f64)>,
 ) -> bool {
-    let mut picked: [(&[f64], f64); 4] = [(&[], 0.0); 4];
-    let mut count = 0;
+    let (mut pending, mut any): (Option<(&[f64], f64)>, bool) = (None, false);
     for (dof, a) in terms {
-        if let Some((_, r)) = responses.iter().find(|(d, _)| *d == dof) {
-            picked[count] = (r, a);
-            count += 1;
+        let Some((_, r)) = responses.iter().find(|(d, _)| *d == dof) else { continue };
+        any = true;
+        match pending.take() {
+            None => pending = Some((r, a)),
+            Some((r0, a0)) => axpy2(state, a0, r0, a, r),
         }
     }
-    match picked[..count] {
-        [] => return false,
-        [(r, a)] => axpy(state, a, r),
-        [(r0, a0), (r1, a1)] => axpy2(state, a0, r0, a1, r1),
-        _ => picked[..count].iter().for_each(|&(r, a)| axpy(state, a, r)),
+    if let Some((r, a)) = pending {
+        axpy(state, a, r);
     }
-    true
+    any
 }
 
 /// Rows as a matrix, for [`gemv_acc`].
@@ -307,14 +305,14 @@ impl ModalBlock {
 
     /// Takes the nonzero generalised impulses p [N s] on the block's read DOFs out of
     /// `impulse` (over all plant DOFs, left zero there) and adds them in DOF order, in one pass
-    /// over the modes. At most four nonzero ones.
+    /// over the modes.
     pub fn take_impulses(&mut self, impulse: &mut [f64]) {
         let terms = self.read_list.iter().map(|&d| (d, std::mem::take(&mut impulse[d]))).filter(|t| t.1 != 0.0);
         add_responses(&mut self.state, &self.impulse, terms);
     }
 
     /// Shifts the positions by Σ a M⁻¹ e_dof over (DOF, a) (the projection's Δq on the block's
-    /// read DOFs), in one pass over the modes. At most four terms.
+    /// read DOFs), in one pass over the modes.
     pub fn shift(&mut self, terms: impl IntoIterator<Item = (usize, f64)>) {
         add_responses(&mut self.state, &self.shift, terms);
     }
@@ -322,5 +320,33 @@ impl ModalBlock {
     /// Whether every modal coordinate is finite.
     pub fn is_finite(&self) -> bool {
         all_finite(&self.state)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Any number of terms (the rig has two read DOFs; a rotor block may read more) gives the
+    /// bits of successive axpys in term order; a term without a response is skipped.
+    #[test]
+    fn responses_add_as_successive_axpys_for_any_number_of_terms() {
+        let response = |d: usize| (0..9).map(|i| ((i + 1) as f64 / (d + 3) as f64).sin()).collect::<Vec<_>>();
+        let responses: Vec<(usize, Vec<f64>)> = (0..6).map(|d| (d, response(d))).collect();
+        let start: Vec<f64> = (0..9).map(|i| 0.1 * i as f64 - 0.35).collect();
+        let terms: Vec<(usize, f64)> = [(3, 0.7), (9, 5.0), (0, -1.3), (5, 2.2), (1, 1e-3), (4, -0.4), (2, 3.1)].into();
+        for count in 0..=terms.len() {
+            let mut expected = start.clone();
+            for &(d, a) in &terms[..count] {
+                if let Some((_, r)) = responses.iter().find(|(e, _)| *e == d) {
+                    expected.iter_mut().zip(r).for_each(|(y, x)| *y += a * x);
+                }
+            }
+            let mut state = start.clone();
+            let any = add_responses(&mut state, &responses, terms[..count].iter().copied());
+            assert_eq!(any, terms[..count].iter().any(|&(d, _)| d < 6), "{count} terms");
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&state), bits(&expected), "{count} terms");
+        }
     }
 }

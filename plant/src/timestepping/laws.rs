@@ -21,7 +21,7 @@ pub(super) struct LiveSpace {
     rows: Vec<f64>,
     /// S⁻¹ w of each active row, row after row.
     s_inv_w: Vec<f64>,
-    /// u_free, u_n and W Λ on the live DOFs.
+    /// u_free on the live DOFs, u_{n+1} once step 5 has added the impulses' response; u_n; W Λ.
     u_free: Vec<f64>,
     u: Vec<f64>,
     impulse: Vec<f64>,
@@ -109,7 +109,7 @@ impl MoreauJean {
             space.s_inv_w[slot.clone()].fill(0.0);
             for (d, c) in row.entries() {
                 let at = self.live_at[d];
-                space.rows[slot.start + at] = c;
+                space.rows[slot.start + at] += c;
                 axpy_lanes(&mut space.s_inv_w[slot.clone()], c, LiveSpace::column(&space.s_inv, space.width, at));
             }
         }
@@ -172,7 +172,8 @@ impl MoreauJean {
     /// Mass-weighted projection of every penetrated unilateral link: Δq = −g M⁻¹w / (wᵀM⁻¹w),
     /// in up to three sweeps. A sweep looks again only at the links whose DOFs a projection has
     /// moved since they were last looked at. A link is not looked at again for its own
-    /// projection: that is exact to second order in Δq (docs/numerics.md, "Drift projection").
+    /// projection: that is exact to first order, its residual O(|Δq|²/δ0) (docs/numerics.md,
+    /// "Drift projection").
     pub(super) fn project(&mut self, omega: f64) {
         let k = self.links.len();
         let mut projected = false;
