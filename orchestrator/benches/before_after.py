@@ -4,8 +4,7 @@
     python3 orchestrator/benches/before_after.py REV [--reps N] [--before-dir DIR]
 
 Builds REV in a git worktree of its own (or takes an existing checkout with built release
-binaries, --before-dir), then runs each case with the old build and this checkout's
-`target/release` alternately, best of N, and prints a Markdown table: ns per fine step from
+binaries, --before-dir) and this checkout, then runs each case with the two builds alternately, best of N, and prints a Markdown table: ns per fine step from
 `summary.json`'s `performance.wall_s` (the rig's build excluded, recording included) and the
 real-time factor. Each build runs its own scenario files, with overrides both understand.
 """
@@ -60,9 +59,7 @@ def main() -> int:
     if a.reps < 1:
         print(f"error: --reps {a.reps}: must be at least 1", file=sys.stderr)
         return 2
-    if not (HERE / "target/release/rubsim").is_file():
-        print("error: build this checkout first: cargo build --release", file=sys.stderr)
-        return 2
+    subprocess.run(["cargo", "build", "--release"], cwd=HERE, check=True)
     builds = {"before": a.before_dir or build(a.rev), "after": HERE}
     print(f"| case | {a.rev} ns | now ns | speed-up | real-time factor |")
     print("|---|---|---|---|---|")
