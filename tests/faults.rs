@@ -149,6 +149,29 @@ fn sigterm_and_sighup_stop_both_processes() {
     }
 }
 
+/// Issue 12: the records are flushed in batches, so a signal to an in-process run (a passive
+/// scenario always runs in process) must stop it at a period's end with both records flushed
+/// and the summary written; before, the process died at once and wrote no summary.
+#[test]
+fn signals_stop_an_in_process_run_with_its_records_whole() {
+    for sig in ["-INT", "-TERM", "-HUP"] {
+        let dir = temp_dir(&format!("in-process{sig}"));
+        let child = spawn(&run_args(PASSIVE, &dir, &LONG));
+        wait_for_log(&dir, 20_000);
+        signal(&format!("rubsim run .*{}", dir.display()), sig);
+        let o = watchdog(child, Duration::from_secs(20));
+        assert_eq!(o.status.code(), Some(1), "{sig}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(e.contains("interrupted by ") && e.contains(&format!("SIG{}", &sig[1..])), "{sig}: {e}");
+        let s = summary(&dir);
+        assert_eq!((s["status"].as_str(), s["recorded_by"].as_str()), (Some("failed"), Some("plant")), "{sig}");
+        let records = verified_records(&dir);
+        assert_eq!(rows(&dir), records, "{sig}: the time series and the log hold the same periods");
+        let simulated = s["performance"]["simulated_s"].as_f64().unwrap();
+        assert!((simulated - records as f64 * 1e-4).abs() < 1e-9, "{sig}: {simulated} s for {records} records");
+    }
+}
+
 /// Failure 9: a controller that exits 0 at once is named as such, not as the plant's kill.
 #[test]
 fn a_controller_that_exits_early_is_named_with_its_code() {
@@ -181,7 +204,8 @@ fn a_stale_k_is_a_protocol_violation() {
 }
 
 /// Failure 9: a killed plant is named; the orchestrator writes the summary from the rows it
-/// recorded, and the CSV (flushed per row) keeps pace with the log.
+/// recorded, and the CSV keeps pace with the log: both are flushed together, the log first, so
+/// a kill between the two writes leaves the log one flush (at most 64 KiB of rows) ahead.
 #[test]
 fn a_killed_plant_is_named_and_its_records_are_summarised() {
     let dir = temp_dir("plant-kill");
@@ -200,8 +224,11 @@ fn a_killed_plant_is_named_and_its_records_are_summarised() {
         assert!(stderr(&o).contains("without its end frame"), "{}", stderr(&o));
         String::from_utf8_lossy(&o.stdout).lines().count() - 1
     };
-    let rows = rows(&dir);
-    assert!(rows <= records && records <= rows + 1, "{rows} rows, {records} records");
+    let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    let rows = csv.lines().count() - 1;
+    let shortest = csv.lines().skip(1).map(|l| l.len() + 1).min().unwrap();
+    let one_flush = 64 * 1024 / shortest + 1;
+    assert!(rows <= records && records <= rows + one_flush, "{rows} rows, {records} records");
     let simulated = s["performance"]["simulated_s"].as_f64().unwrap();
     assert!((simulated - rows as f64 * 1e-4).abs() < 1e-9, "{simulated} s for {rows} rows");
 }

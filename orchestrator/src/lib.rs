@@ -8,5 +8,6 @@ pub mod robustness;
 pub mod run;
 pub mod rundir;
 pub mod setup;
+pub mod signals;
 pub mod soft_mount;
 pub mod study;

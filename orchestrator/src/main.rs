@@ -402,7 +402,10 @@ fn dispatch(command: Command) -> Result<(), Failure> {
                     }
                     outcome?
                 }
-                controller => run::run(&s, controller, &scenario.scenario, &out)?,
+                controller => {
+                    rubsim_orchestrator::signals::watch_stop();
+                    run::run_until(&s, controller, &scenario.scenario, &out, &rubsim_orchestrator::signals::STOP)?
+                }
             };
             run::report(&s, &metrics, &out);
         }

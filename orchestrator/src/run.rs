@@ -5,7 +5,7 @@ use std::path::Path;
 use crate::setup;
 use controller::{ControllerConfig, ControllerState};
 use plant::metrics::RunMetrics;
-use plant::run::{passive, run_recorded, Computed};
+use plant::run::{passive, run_recorded_until, Computed, StopRequest};
 use plant::scenario::Scenario;
 
 /// Runs a scenario into `out`, with the controller library called in this process if there is
@@ -16,6 +16,18 @@ pub fn run(
     scenario_file: &Path,
     out: &Path,
 ) -> anyhow::Result<RunMetrics> {
+    run_until(s, controller, scenario_file, out, &StopRequest::new())
+}
+
+/// [`run`] that stops after the period in which `stop` was set, its files flushed and its
+/// summary written (`rubsim run` sets it from a signal: [`crate::signals`]).
+pub fn run_until(
+    s: &Scenario,
+    controller: Option<ControllerConfig>,
+    scenario_file: &Path,
+    out: &Path,
+    stop: &StopRequest,
+) -> anyhow::Result<RunMetrics> {
     let resolved = setup::resolved(s)?.to_toml();
     let summary = match controller {
         Some(config) => {
@@ -25,9 +37,9 @@ pub fn run(
                 state = next;
                 command
             });
-            run_recorded(s, &resolved, out, scenario_file, "in-process", || Ok(link))
+            run_recorded_until(s, &resolved, out, scenario_file, "in-process", || Ok(link), stop)
         }
-        None => run_recorded(s, &resolved, out, scenario_file, "in-process", || Ok(passive())),
+        None => run_recorded_until(s, &resolved, out, scenario_file, "in-process", || Ok(passive()), stop),
     };
     Ok(summary?.metrics)
 }

@@ -168,7 +168,8 @@ pub fn dispatch(args: StudyArgs) -> Result<(), Failure> {
         // A co-simulation supervises its processes with tokio's signal handlers, which replace the
         // default end on Ctrl-C for the whole process: the study watches the same signals and
         // starts no further point (each running one is stopped by its own supervisor).
-        watch_signals(stop.clone());
+        let stop = stop.clone();
+        rubsim_orchestrator::signals::watch(move |_| stop.store(true, Ordering::SeqCst));
     }
     let options = study::Options { jobs, shard, force: args.force, reporting, stop };
     let (results, table) = study::execute(&plan, &out, &options, &runner).map_err(input)?;
@@ -191,26 +192,6 @@ pub fn dispatch(args: StudyArgs) -> Result<(), Failure> {
     }
     println!("-> {}", out.join("study.csv").display());
     Ok(())
-}
-
-/// Sets `stop` on the first Ctrl-C, SIGTERM or SIGHUP, on a thread of its own.
-fn watch_signals(stop: Arc<AtomicBool>) {
-    std::thread::spawn(move || {
-        let Ok(runtime) = tokio::runtime::Builder::new_current_thread().enable_all().build() else { return };
-        runtime.block_on(async {
-            use tokio::signal::unix::{signal, SignalKind};
-            let (Ok(mut terminate), Ok(mut hangup)) = (signal(SignalKind::terminate()), signal(SignalKind::hangup()))
-            else {
-                return;
-            };
-            tokio::select! {
-                _ = tokio::signal::ctrl_c() => {}
-                _ = terminate.recv() => {}
-                _ = hangup.recv() => {}
-            }
-            stop.store(true, Ordering::SeqCst);
-        });
-    });
 }
 
 fn pareto_metrics(args: &StudyArgs) -> Result<Option<(String, String)>, Failure> {

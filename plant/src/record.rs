@@ -1,11 +1,13 @@
 //! A run's files: `timeseries.csv` row by row, `sync.log` record by record, the resolved
-//! `scenario.toml` beside them, and `summary.json` at the end. Whatever stops the run, the files
-//! hold everything recorded until then.
+//! `scenario.toml` beside them, and `summary.json` at the end. Both records are flushed together
+//! every [`FLUSH_BYTES`] or [`FLUSH_INTERVAL`], and whenever the run stops: an error, a signal
+//! the run handles, the end. Only a kill the process cannot see (SIGKILL) loses the last
+//! interval (docs/protocol.md "Run directories").
 
 use std::fs::File;
 use std::io::{BufRead, BufWriter, Write};
 use std::path::Path;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use protocol::sync_log::{scenario_hash, LogHeader, LogRecord, LogWriter};
 use protocol::PROTOCOL_VERSION;
@@ -37,6 +39,18 @@ const CSV_COLUMNS: usize = {
     commas + 1
 };
 
+/// The time series buffered before both records are flushed [bytes]: about 250 periods. Each
+/// flush is two writes of the kernel's (1.5–2 µs each on this project's machine), which per
+/// period would be a quarter of the plant's step time.
+pub const FLUSH_BYTES: usize = 64 * 1024;
+
+/// The longest wall time between two flushes while a run goes on: what a `tail -f` lags and
+/// what a SIGKILL loses at most [s].
+pub const FLUSH_INTERVAL: Duration = Duration::from_millis(50);
+
+/// Periods between two looks at the clock for [`FLUSH_INTERVAL`] (a look costs about 40 ns).
+const CLOCK_PERIODS: u64 = 16;
+
 /// Creates (or truncates) a file of a run for writing, refusing to follow a symbolic link: a link
 /// planted in a run directory cannot redirect the run's output out of it.
 pub fn create_file(path: &Path) -> std::io::Result<File> {
@@ -55,9 +69,9 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     create_file(path)?.write_all(bytes)
 }
 
-/// Writes samples as CSV rows, each flushed as it is written, so the file holds every period
-/// recorded whatever stops the run; floats in shortest round-trip form (zmij, serde_json's own
-/// formatter: a fifth of the cost of `Display`), so two identical runs give identical files.
+/// Writes samples as CSV rows, buffered until [`Self::flush`]; floats in shortest round-trip
+/// form (zmij, serde_json's own formatter: a fifth of the cost of `Display`), so two identical
+/// runs give identical files.
 pub struct TimeseriesWriter {
     out: BufWriter<File>,
     /// The row being formatted.
@@ -68,8 +82,10 @@ pub struct TimeseriesWriter {
 impl TimeseriesWriter {
     /// Creates the file and writes the header.
     pub fn create(path: &Path) -> std::io::Result<Self> {
-        let mut out = BufWriter::new(create_file(path)?);
+        // Room for a flush's worth and one more row: the buffer never writes out by itself.
+        let mut out = BufWriter::with_capacity(2 * FLUSH_BYTES, create_file(path)?);
         writeln!(out, "{CSV_HEADER}")?;
+        out.flush()?;
         Ok(Self { out, row: String::with_capacity(512), floats: zmij::Buffer::new() })
     }
 
@@ -105,7 +121,16 @@ impl TimeseriesWriter {
             self.row.push_str(self.floats.format(x));
         }
         self.row.push('\n');
-        self.out.write_all(self.row.as_bytes())?;
+        self.out.write_all(self.row.as_bytes())
+    }
+
+    /// Bytes written since the last flush.
+    pub fn unflushed(&self) -> usize {
+        self.out.buffer().len()
+    }
+
+    /// Passes the rows written so far to the file.
+    pub fn flush(&mut self) -> std::io::Result<()> {
         self.out.flush()
     }
 
@@ -195,6 +220,10 @@ pub struct Recorder {
     metrics: Accumulator,
     records: u64,
     started: Instant,
+    /// When both records were last flushed.
+    flushed: Instant,
+    /// [`FLUSH_INTERVAL`] (a test sets another).
+    interval: Duration,
     realtime: Option<RealtimeReport>,
 }
 
@@ -213,10 +242,15 @@ impl Recorder {
         };
         Ok(Self {
             csv: TimeseriesWriter::create(&dir.join("timeseries.csv"))?,
-            log: LogWriter::new(BufWriter::new(create_file(&dir.join("sync.log"))?), &header)?,
+            log: LogWriter::new(
+                BufWriter::with_capacity(2 * FLUSH_BYTES, create_file(&dir.join("sync.log"))?),
+                &header,
+            )?,
             metrics: Accumulator::new(MetricWindows::of(s)),
             records: 0,
             started: Instant::now(),
+            flushed: Instant::now(),
+            interval: FLUSH_INTERVAL,
             realtime: None,
         })
     }
@@ -226,12 +260,27 @@ impl Recorder {
         self.realtime = Some(report);
     }
 
-    /// Records one period in both files.
+    /// Records one period in both files; flushes both, the log first, once [`FLUSH_BYTES`] of
+    /// rows wait or [`FLUSH_INTERVAL`] has passed: the log is never behind the time series.
     pub fn record(&mut self, sample: &Sample) -> std::io::Result<()> {
         self.metrics.push(sample);
         self.records += 1;
         self.log.append(&LogRecord { frame: sample.frame, command: sample.command, held: sample.held })?;
-        self.csv.write(sample)
+        self.csv.write(sample)?;
+        let due = self.csv.unflushed() >= FLUSH_BYTES
+            || (self.records.is_multiple_of(CLOCK_PERIODS) && self.flushed.elapsed() >= self.interval);
+        if due {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Flushes both records, the log first.
+    pub fn flush(&mut self) -> std::io::Result<()> {
+        self.log.flush()?;
+        self.csv.flush()?;
+        self.flushed = Instant::now();
+        Ok(())
     }
 
     /// Flushes the files and writes `dir/summary.json`; `error` says why the run stopped early.
@@ -245,8 +294,9 @@ impl Recorder {
         error: Option<String>,
     ) -> std::io::Result<Summary> {
         let wall_s = self.started.elapsed().as_secs_f64();
-        self.csv.finish()?;
         let mut log = self.log;
+        log.flush()?;
+        self.csv.finish()?;
         log.end(self.records, error.is_none())?;
         let stats = rig.integrator().statistics();
         let simulated_s = self.records as f64 * s.timing.dt_controller;
@@ -270,7 +320,7 @@ impl Recorder {
 }
 
 /// The samples of a `timeseries.csv` up to its last complete row: what a run recorded before it
-/// stopped (rows are flushed one by one; a row cut by a kill has no line end and is left out).
+/// stopped (a row cut by a kill has no line end and is left out).
 pub fn read_timeseries(path: &Path) -> std::io::Result<Vec<Sample>> {
     timeseries_rows(path)?.collect()
 }
@@ -464,6 +514,55 @@ mod tests {
         assert_eq!(back, samples);
         let x = 5.0 / 3.0;
         assert_eq!(back[4].actuator_force, [123.456 * x, -1.0 / (7.0 * x)]);
+    }
+
+    /// The records are flushed together once FLUSH_BYTES of rows wait, not row by row: until
+    /// then the files hold the header alone, after it both hold the same whole periods. With
+    /// the interval passed, the next look at the clock flushes both.
+    #[test]
+    fn both_records_are_flushed_together_in_batches() {
+        let s = Scenario::from_toml("", "batches", &[]).unwrap();
+        let dir = std::env::temp_dir().join(format!("rubsim-record-batches-{}", std::process::id()));
+        let mut recorder = Recorder::create(&dir, &s, "").unwrap();
+        // The byte bound alone, however slowly the test runs.
+        recorder.interval = Duration::MAX;
+        let on_disk = |dir: &Path| {
+            let rows = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap().lines().count() - 1;
+            let log = std::fs::File::open(dir.join("sync.log")).unwrap();
+            let mut reader = protocol::sync_log::LogReader::new(std::io::BufReader::new(log)).unwrap();
+            let mut records = 0;
+            while let Ok(Some(_)) = reader.next_record() {
+                records += 1;
+            }
+            (rows, records)
+        };
+        let sample = |k: u64| Sample {
+            frame: protocol::SensorFrame { k, t: k as f64 * 1e-4, ..Default::default() },
+            ..Default::default()
+        };
+        let mut k = 0;
+        while recorder.csv.unflushed() + 200 < FLUSH_BYTES {
+            recorder.record(&sample(k)).unwrap();
+            k += 1;
+        }
+        assert!(k > 100, "{k} rows fill less than a flush");
+        assert_eq!(on_disk(&dir), (0, 0), "nothing flushed after {k} periods");
+        while recorder.csv.unflushed() > 0 {
+            recorder.record(&sample(k)).unwrap();
+            k += 1;
+        }
+        assert_eq!(on_disk(&dir), (k as usize, k as usize), "both flushed after {k} periods");
+        recorder.interval = Duration::ZERO;
+        let next_look = (k + 2).next_multiple_of(CLOCK_PERIODS);
+        while k < next_look - 1 {
+            recorder.record(&sample(k)).unwrap();
+            k += 1;
+        }
+        assert!(recorder.csv.unflushed() > 0);
+        recorder.record(&sample(k)).unwrap();
+        let k = k as usize + 1;
+        assert_eq!(on_disk(&dir), (k, k), "both flushed at the look at the clock after {k} periods");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     /// A row cut by a kill (no line end) is left out; a row that is not numbers ends the rows

@@ -87,6 +87,9 @@ pub enum RunError<E: std::error::Error + 'static> {
     /// The `record` callback could not write a sample.
     #[error("recording failed: {0}")]
     Record(std::io::Error),
+    /// A stop was requested from outside the loop ([`StopRequest`]), by what it names.
+    #[error("interrupted by {0}")]
+    Interrupted(&'static str),
     /// A real-time run with the miss policy stop: u_k had not come by its deadline t_{k+1}.
     #[error(
         "the controller missed its deadline: no command for period k = {k} by t_{{k+1}} = {deadline_s} s \
@@ -149,12 +152,30 @@ impl Published {
     }
 }
 
+/// A request to stop a run at the end of a period, set from outside the loop (a signal the
+/// caller caught) with what to name as its cause.
+pub type StopRequest = std::sync::OnceLock<&'static str>;
+
+/// The request nobody sets.
+static NEVER: StopRequest = StopRequest::new();
+
 /// Runs `periods` controller periods; each sample goes to `record` as soon as it is complete.
 pub fn run_closed_loop<C: ControllerLink>(
     rig: &mut Rig,
     periods: u64,
     controller: &mut C,
+    record: impl FnMut(&Sample) -> std::io::Result<()>,
+) -> Result<(), RunError<C::Error>> {
+    run_closed_loop_until(rig, periods, controller, record, &NEVER)
+}
+
+/// [`run_closed_loop`] that stops after the period in which `stop` was set.
+pub fn run_closed_loop_until<C: ControllerLink>(
+    rig: &mut Rig,
+    periods: u64,
+    controller: &mut C,
     mut record: impl FnMut(&Sample) -> std::io::Result<()>,
+    stop: &StopRequest,
 ) -> Result<(), RunError<C::Error>> {
     let dt_controller = rig.dt_controller();
     let mut previous = ActuatorCommand::default();
@@ -163,6 +184,9 @@ pub fn run_closed_loop<C: ControllerLink>(
         let period = rig.step_period()?;
         previous = controller.collect(k).map_err(RunError::Controller)?;
         record(&published.sample(&period, dt_controller, previous, false)).map_err(RunError::Record)?;
+        if let Some(&cause) = stop.get() {
+            return Err(RunError::Interrupted(cause));
+        }
     }
     Ok(())
 }
@@ -222,8 +246,24 @@ pub fn run_recorded<C: ControllerLink>(
     transport: &str,
     connect: impl FnOnce() -> Result<C, C::Error>,
 ) -> Result<crate::record::Summary, RunFailure> {
+    run_recorded_until(s, resolved, out, scenario_file, transport, connect, &NEVER)
+}
+
+/// [`run_recorded`] that stops, its files flushed and its summary written, after the period in
+/// which `stop` was set.
+pub fn run_recorded_until<C: ControllerLink>(
+    s: &crate::scenario::Scenario,
+    resolved: &str,
+    out: &std::path::Path,
+    scenario_file: &std::path::Path,
+    transport: &str,
+    connect: impl FnOnce() -> Result<C, C::Error>,
+    stop: &StopRequest,
+) -> Result<crate::record::Summary, RunFailure> {
     let drive = |rig: &mut Rig, link: &mut C, recorder: &mut crate::record::Recorder| {
-        run_closed_loop(rig, s.periods(), link, |sample| recorder.record(sample)).err().map(|e| e.to_string())
+        run_closed_loop_until(rig, s.periods(), link, |sample| recorder.record(sample), stop)
+            .err()
+            .map(|e| e.to_string())
     };
     record_run(s, resolved, out, scenario_file, transport, connect, drive)
 }

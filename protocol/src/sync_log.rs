@@ -158,18 +158,21 @@ pub enum LogError {
     },
 }
 
-/// Appends frames; each frame goes to the writer in one `write_all` and is flushed.
+/// Appends frames; each frame goes to the writer in one `write_all`, whole. The writer flushes
+/// when told ([`Self::flush`]) and after the end frame: a reader of a log cut anywhere finds
+/// whole frames up to the cut.
 pub struct LogWriter<W: Write> {
     out: W,
     buffer: Vec<u8>,
 }
 
 impl<W: Write> LogWriter<W> {
-    /// Writes the magic and the header.
+    /// Writes the magic and the header, flushed.
     pub fn new(mut out: W, header: &LogHeader) -> std::io::Result<Self> {
         out.write_all(MAGIC)?;
         let mut w = Self { out, buffer: Vec::with_capacity(256) };
         w.frame(header)?;
+        w.flush()?;
         Ok(w)
     }
 
@@ -178,9 +181,16 @@ impl<W: Write> LogWriter<W> {
         self.frame(&LogFrame::Record(*record))
     }
 
-    /// Closes the log with its end frame: `records` written, and whether the run is complete.
+    /// Closes the log with its end frame: `records` written, and whether the run is complete;
+    /// flushes.
     pub fn end(&mut self, records: u64, complete: bool) -> std::io::Result<()> {
-        self.frame(&LogFrame::End { records, complete })
+        self.frame(&LogFrame::End { records, complete })?;
+        self.flush()
+    }
+
+    /// Flushes the frames written so far.
+    pub fn flush(&mut self) -> std::io::Result<()> {
+        self.out.flush()
     }
 
     fn frame(&mut self, value: &impl Serialize) -> std::io::Result<()> {
@@ -193,8 +203,7 @@ impl<W: Write> LogWriter<W> {
         self.buffer[..4].copy_from_slice(&length.to_le_bytes());
         let crc = crc32fast::hash(&self.buffer[4..]);
         self.buffer.extend_from_slice(&crc.to_le_bytes());
-        self.out.write_all(&self.buffer)?;
-        self.out.flush()
+        self.out.write_all(&self.buffer)
     }
 
     /// The underlying writer.
