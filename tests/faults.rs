@@ -118,11 +118,13 @@ fn a_controller_that_never_connects_is_named_and_its_child_killed() {
 #[test]
 fn a_chatty_controller_does_not_stall_the_run() {
     let dir = temp_dir("chatty");
-    // The wrapper writes to stderr as fast as it can while the controller runs.
+    // The wrapper writes 128 KiB to stderr at once, then as fast as it can while the controller
+    // runs: twice a pipe's buffer however fast the run is (a 0.6 s run now ends before a loop of
+    // `echo` alone has written 64 KiB).
     let wrapper = script(
         &dir,
         "controller.sh",
-        "CONTROLLER \"$@\" &\nc=$!\nwhile kill -0 $c 2>/dev/null; do echo chatter >&2; done\nwait $c",
+        "CONTROLLER \"$@\" &\nc=$!\nyes chatter | head -c 131072 >&2\nwhile kill -0 $c 2>/dev/null; do echo chatter >&2; done\nwait $c",
     );
     let out = dir.join("run");
     let o = rubsim(&run_args(ACTIVE, &out, &[&SHORT[..], &["--controller", wrapper.to_str().unwrap()]].concat()));
