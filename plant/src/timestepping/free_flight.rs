@@ -4,7 +4,7 @@
 
 use nalgebra::{Complex, DMatrix, DVector};
 
-use super::kernels::{all_finite, axpy2, dot, dot2, Rotation};
+use super::kernels::{add_terms_finite, axpy2, dot, dot2, Rotation};
 use super::modal::ModalForm;
 use crate::linalg::{axpy, gemv_acc};
 
@@ -120,6 +120,15 @@ pub struct BlockOperators<'a> {
     pub dt: f64,
 }
 
+/// A response table of a block and an entry of it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Response {
+    /// `impulse[i]`: a generalised impulse on a read DOF.
+    Impulse(usize),
+    /// `shift[i]`: the projection's position shift on a read DOF.
+    Shift(usize),
+}
+
 /// One block's modal state w_k = ξ_k + i η_k with its inputs and outputs.
 #[derive(Debug, Clone)]
 pub struct ModalBlock {
@@ -145,6 +154,9 @@ pub struct ModalBlock {
     read: Vec<(usize, usize)>,
     /// The read DOFs alone.
     read_list: Vec<usize>,
+    /// Terms (response, amplitude) taken since the last [`Self::commit`], in their order: step
+    /// 5's W Λ, then the projection's shifts, added to the state in one pass at the step's end.
+    pending: Vec<(Response, f64)>,
     /// ‖A − V Λ V⁻¹‖_max / ‖A‖_max of the decomposition.
     pub residual: f64,
     /// N ‖V‖ ‖V⁻¹‖ of the decomposition.
@@ -214,6 +226,7 @@ impl ModalBlock {
             shift,
             read: ops.read.iter().copied().zip(at).collect(),
             read_list: ops.read.to_vec(),
+            pending: Vec::with_capacity(4 * ops.read.len()),
             residual: form.residual,
             condition: form.condition,
         })
@@ -304,22 +317,47 @@ impl ModalBlock {
     }
 
     /// Takes the nonzero generalised impulses p [N s] on the block's read DOFs out of
-    /// `impulse` (over all plant DOFs, left zero there) and adds them in DOF order, in one pass
-    /// over the modes.
+    /// `impulse` (over all plant DOFs, left zero there), to be added in DOF order by
+    /// [`Self::commit`].
     pub fn take_impulses(&mut self, impulse: &mut [f64]) {
-        let terms = self.read_list.iter().map(|&d| (d, std::mem::take(&mut impulse[d]))).filter(|t| t.1 != 0.0);
-        add_responses(&mut self.state, &self.impulse, terms);
+        for &d in &self.read_list {
+            let p = std::mem::take(&mut impulse[d]);
+            if let Some(i) = self.impulse.iter().position(|(e, _)| *e == d).filter(|_| p != 0.0) {
+                self.pending.push((Response::Impulse(i), p));
+            }
+        }
     }
 
     /// Shifts the positions by Σ a M⁻¹ e_dof over (DOF, a) (the projection's Δq on the block's
-    /// read DOFs), in one pass over the modes.
+    /// read DOFs), added by [`Self::commit`] after the terms taken before.
     pub fn shift(&mut self, terms: impl IntoIterator<Item = (usize, f64)>) {
-        add_responses(&mut self.state, &self.shift, terms);
+        for (d, a) in terms {
+            if let Some(i) = self.shift.iter().position(|(e, _)| *e == d) {
+                self.pending.push((Response::Shift(i), a));
+            }
+        }
     }
 
-    /// Whether every modal coordinate is finite.
-    pub fn is_finite(&self) -> bool {
-        all_finite(&self.state)
+    /// Adds the pending terms in their order in one pass over the modes (the bits of successive
+    /// axpys); whether every modal coordinate is then finite.
+    pub fn commit(&mut self) -> bool {
+        let (impulse, shift) = (&self.impulse, &self.shift);
+        let response = |r: Response| match r {
+            Response::Impulse(i) => impulse[i].1.as_slice(),
+            Response::Shift(i) => shift[i].1.as_slice(),
+        };
+        let mut terms: [(&[f64], f64); 8] = [(&[], 0.0); 8];
+        let finite = if self.pending.len() <= terms.len() {
+            for (t, &(r, a)) in terms.iter_mut().zip(&self.pending) {
+                *t = (response(r), a);
+            }
+            add_terms_finite(&mut self.state, &terms[..self.pending.len()])
+        } else {
+            let terms: Vec<(&[f64], f64)> = self.pending.iter().map(|&(r, a)| (response(r), a)).collect();
+            add_terms_finite(&mut self.state, &terms)
+        };
+        self.pending.clear();
+        finite
     }
 }
 

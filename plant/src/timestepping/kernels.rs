@@ -130,13 +130,50 @@ pub fn dot_lanes(a: &[f64], b: &[f64]) -> f64 {
     (s[0] + s[1]) + (s[2] + s[3])
 }
 
-/// Whether every value is finite: Σ 0·x stays zero unless some x is NaN or infinite.
+/// y ← y + Σ a_i x_i over the terms (x_i, a_i) in their order, element by element (the bits of
+/// successive axpys), in one pass; whether every new y is finite: Σ 0·y stays zero unless some
+/// y is NaN or infinite.
 #[inline]
-pub fn all_finite(x: &[f64]) -> bool {
-    let (chunks, tail) = lanes(x);
-    let tail = tail.iter().fold(0.0, |s, v| s + 0.0 * v);
-    let sum = chunks.iter().fold(f64x4::ZERO, |s, v| s + f64x4::ZERO * f64x4::from(*v)).to_array();
-    (sum[0] + sum[1] + sum[2] + sum[3] + tail) == 0.0
+pub fn add_terms_finite(y: &mut [f64], terms: &[(&[f64], f64)]) -> bool {
+    let whole = y.len() - y.len() % 4;
+    let mut check = f64x4::ZERO;
+    let mut store = |w: &mut [f64; 4], sum: f64x4| {
+        check += f64x4::ZERO * sum;
+        *w = sum.to_array();
+    };
+    let ys = y.as_chunks_mut::<4>().0.iter_mut();
+    let term = |i: usize| (f64x4::splat(terms[i].1), lanes(terms[i].0).0);
+    // The rig's cases (nothing; W Λ or a shift on the aux node's x and y; both) without a loop
+    // over the terms.
+    match terms.len() {
+        0 => ys.for_each(|w| store(w, f64x4::from(*w))),
+        2 => {
+            let ((a0, x0), (a1, x1)) = (term(0), term(1));
+            for ((w, x0), x1) in ys.zip(x0).zip(x1) {
+                store(w, f64x4::from(*w) + a0 * f64x4::from(*x0) + a1 * f64x4::from(*x1));
+            }
+        }
+        4 => {
+            let ((a0, x0), (a1, x1), (a2, x2), (a3, x3)) = (term(0), term(1), term(2), term(3));
+            for ((((w, x0), x1), x2), x3) in ys.zip(x0).zip(x1).zip(x2).zip(x3) {
+                let sum = f64x4::from(*w) + a0 * f64x4::from(*x0) + a1 * f64x4::from(*x1);
+                store(w, sum + a2 * f64x4::from(*x2) + a3 * f64x4::from(*x3));
+            }
+        }
+        _ => {
+            for (k, w) in ys.enumerate() {
+                let add = |s: f64x4, &(x, a): &(&[f64], f64)| s + f64x4::splat(a) * f64x4::from(lanes(x).0[k]);
+                store(w, terms.iter().fold(f64x4::from(*w), add));
+            }
+        }
+    }
+    let mut tail = 0.0;
+    for k in whole..y.len() {
+        y[k] = terms.iter().fold(y[k], |s, &(x, a)| s + a * x[k]);
+        tail += 0.0 * y[k];
+    }
+    let c = check.to_array();
+    (c[0] + c[1] + c[2] + c[3] + tail) == 0.0
 }
 
 #[cfg(test)]
@@ -206,6 +243,25 @@ mod tests {
         }
 
         #[test]
+        fn the_terms_add_as_successive_axpys_with_the_finiteness_of_the_result(
+            y in values(11), x in prop::collection::vec(values(11), 0..6), a in values(6), bad in 0usize..12,
+        ) {
+            let terms: Vec<(&[f64], f64)> = x.iter().zip(&a).map(|(x, &a)| (x.as_slice(), a * 1e-3)).collect();
+            let mut scalar = y.clone();
+            for &(x, a) in &terms {
+                scalar.iter_mut().zip(x).for_each(|(s, v)| *s += a * v);
+            }
+            let mut fused = y.clone();
+            prop_assert!(add_terms_finite(&mut fused, &terms));
+            prop_assert_eq!(bits(&fused), bits(&scalar));
+            if bad < 11 {
+                let mut broken = y.clone();
+                broken[bad] = f64::NAN;
+                prop_assert!(!add_terms_finite(&mut broken, &terms));
+            }
+        }
+
+        #[test]
         fn axpy2_is_two_axpys(y in values(11), x0 in values(11), x1 in values(11), a0 in -1.0f64..1.0, a1 in -1.0f64..1.0) {
             let scalar: Vec<f64> = (0..11).map(|k| y[k] + a0 * x0[k] + a1 * x1[k]).collect();
             let mut lanes = y.clone();
@@ -217,12 +273,15 @@ mod tests {
     #[test]
     fn a_nan_or_an_infinity_anywhere_is_not_finite() {
         let mut x = vec![1.0; 9];
-        assert!(all_finite(&x));
+        assert!(add_terms_finite(&mut x, &[]));
         for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-            x[7] = bad;
-            assert!(!all_finite(&x));
+            for at in [2, 7] {
+                let mut y = x.clone();
+                y[at] = bad;
+                assert!(!add_terms_finite(&mut y, &[]), "{bad} at {at}");
+            }
         }
         x[7] = f64::MAX;
-        assert!(all_finite(&x));
+        assert!(add_terms_finite(&mut x, &[]));
     }
 }

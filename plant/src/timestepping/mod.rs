@@ -374,7 +374,7 @@ impl MoreauJean {
         self.solve_laws(omega, t_n)?;
         // 5. New velocities and positions.
         self.apply_impulses();
-        // W Λ on each modal block's read DOFs, in one pass over its modes.
+        // W Λ on each modal block's read DOFs, added with the projection's shifts at the end.
         for b in &mut self.modal {
             b.take_impulses(&mut self.generalised_impulse);
         }
@@ -387,8 +387,12 @@ impl MoreauJean {
         }
         self.step += 1;
         self.stats.steps += 1;
-        let finite = self.live.iter().all(|&i| self.q[i].is_finite() && self.u[i].is_finite());
-        if !(finite && self.modal.iter().all(ModalBlock::is_finite)) {
+        let mut finite = self.live.iter().all(|&i| self.q[i].is_finite() && self.u[i].is_finite());
+        // Each block's W Λ and shifts in one pass over its modes, which checks them too.
+        for b in &mut self.modal {
+            finite &= b.commit();
+        }
+        if !finite {
             return Err(StepError::NotFinite { time: self.time(), step: self.step });
         }
         Ok(())
