@@ -5,7 +5,7 @@ use std::path::Path;
 use crate::setup;
 use controller::{ControllerConfig, ControllerState};
 use plant::metrics::RunMetrics;
-use plant::run::{passive, run_recorded_until, Computed, StopRequest};
+use plant::run::{passive, run_recorded, Computed, StopRequest};
 use plant::scenario::Scenario;
 
 /// Runs a scenario into `out`, with the controller library called in this process if there is
@@ -37,9 +37,9 @@ pub fn run_until(
                 state = next;
                 command
             });
-            run_recorded_until(s, &resolved, out, scenario_file, "in-process", || Ok(link), stop)
+            run_recorded(s, &resolved, out, scenario_file, "in-process", || Ok(link), stop)
         }
-        None => run_recorded_until(s, &resolved, out, scenario_file, "in-process", || Ok(passive()), stop),
+        None => run_recorded(s, &resolved, out, scenario_file, "in-process", || Ok(passive()), stop),
     };
     Ok(summary?.metrics)
 }

@@ -5,7 +5,7 @@
 use plant::run::StopRequest;
 
 /// The signals watched, by the names a report gives them.
-pub const NAMES: [&str; 3] = ["Ctrl-C (SIGINT)", "SIGTERM", "SIGHUP"];
+const NAMES: [&str; 3] = ["Ctrl-C (SIGINT)", "SIGTERM", "SIGHUP"];
 
 /// Calls `caught` with the name of the first of Ctrl-C, SIGTERM or SIGHUP, on a thread of its
 /// own; from the call on, none of them ends the process by itself.

@@ -237,21 +237,9 @@ pub enum RunFailure {
 /// A run from start to end, the one path of the in-process mode and of the `rubsim-plant`
 /// process: builds the rig, creates the run's files in `out` (`resolved` is the fully resolved
 /// scenario text), connects the controller, runs every period and records it, and writes
-/// `summary.json` whatever stopped the run. `transport` names where the controller ran.
+/// `summary.json` whatever stopped the run. `transport` names where the controller ran. The
+/// run stops after the period in which `stop` was set (a signal its caller caught).
 pub fn run_recorded<C: ControllerLink>(
-    s: &crate::scenario::Scenario,
-    resolved: &str,
-    out: &std::path::Path,
-    scenario_file: &std::path::Path,
-    transport: &str,
-    connect: impl FnOnce() -> Result<C, C::Error>,
-) -> Result<crate::record::Summary, RunFailure> {
-    run_recorded_until(s, resolved, out, scenario_file, transport, connect, &NEVER)
-}
-
-/// [`run_recorded`] that stops, its files flushed and its summary written, after the period in
-/// which `stop` was set.
-pub fn run_recorded_until<C: ControllerLink>(
     s: &crate::scenario::Scenario,
     resolved: &str,
     out: &std::path::Path,

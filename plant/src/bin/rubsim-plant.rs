@@ -13,7 +13,7 @@ use protocol::ipc::{Hello, IpcError, PlantEndpoint, Timeouts, WaitMode};
 use protocol::{ActuatorCommand, Phase, SensorFrame};
 use rubsim_plant::pacing::{Grant, MissPolicy, Scheduling};
 use rubsim_plant::realtime::{run_recorded_realtime, Answer, DeadlineLink, RealtimeOptions};
-use rubsim_plant::run::{run_recorded, ControllerLink};
+use rubsim_plant::run::{run_recorded, ControllerLink, StopRequest};
 use rubsim_plant::scenario::{Mode, Scenario};
 
 /// The plant process of a two-process co-simulation.
@@ -212,7 +212,8 @@ fn main() -> ExitCode {
         let options = RealtimeOptions { miss_policy: args.miss, wait: mode, scheduling };
         run_recorded_realtime(&s, &resolved, &args.out, &label, &transport, &options, connect)
     } else {
-        run_recorded(&s, &resolved, &args.out, &label, &transport, connect)
+        // iceoryx2 catches SIGINT and SIGTERM here: the transport reports them.
+        run_recorded(&s, &resolved, &args.out, &label, &transport, connect, &StopRequest::new())
     };
     match outcome {
         Ok(_) => ExitCode::SUCCESS,
