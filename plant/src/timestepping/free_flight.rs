@@ -4,7 +4,7 @@
 
 use nalgebra::{Complex, DMatrix, DVector};
 
-use super::kernels::{add_terms_finite, axpy2, dot, dot2, Rotation};
+use super::kernels::{add_terms_finite, dot, dot2, Rotation};
 use super::modal::ModalForm;
 use crate::linalg::{axpy, gemv_acc};
 
@@ -73,28 +73,6 @@ fn input(values: impl Iterator<Item = C64>) -> Vec<f64> {
 /// An output's coefficients interleaved against the state: Re(c w) = Re c · ξ − Im c · η.
 fn output(values: impl Iterator<Item = C64>) -> Vec<f64> {
     values.flat_map(|z| [z.re, -z.im]).collect()
-}
-
-/// state ← state + Σ a r_d over the terms (d, a) whose DOF has a response r_d, in term order
-/// (the bits of successive axpys, taken two at a time in one pass); false if none has.
-fn add_responses(
-    state: &mut [f64],
-    responses: &[(usize, Vec<f64>)],
-    terms: impl IntoIterator<Item = (usize, f64)>,
-) -> bool {
-    let (mut pending, mut any): (Option<(&[f64], f64)>, bool) = (None, false);
-    for (dof, a) in terms {
-        let Some((_, r)) = responses.iter().find(|(d, _)| *d == dof) else { continue };
-        any = true;
-        match pending.take() {
-            None => pending = Some((r, a)),
-            Some((r0, a0)) => axpy2(state, a0, r0, a, r),
-        }
-    }
-    if let Some((r, a)) = pending {
-        axpy(state, a, r);
-    }
-    any
 }
 
 /// Rows as a matrix, for [`gemv_acc`].
@@ -313,7 +291,11 @@ impl ModalBlock {
 
     /// Adds a generalised impulse p [N s] on read DOF `dof`; false if the block does not read it.
     pub fn impulse(&mut self, dof: usize, p: f64) -> bool {
-        add_responses(&mut self.state, &self.impulse, [(dof, p)])
+        let response = self.impulse.iter().find(|(d, _)| *d == dof);
+        if let Some((_, r)) = response {
+            axpy(&mut self.state, p, r);
+        }
+        response.is_some()
     }
 
     /// Takes the nonzero generalised impulses p [N s] on the block's read DOFs out of
@@ -358,33 +340,5 @@ impl ModalBlock {
         };
         self.pending.clear();
         finite
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Any number of terms (the rig has two read DOFs; a rotor block may read more) gives the
-    /// bits of successive axpys in term order; a term without a response is skipped.
-    #[test]
-    fn responses_add_as_successive_axpys_for_any_number_of_terms() {
-        let response = |d: usize| (0..9).map(|i| ((i + 1) as f64 / (d + 3) as f64).sin()).collect::<Vec<_>>();
-        let responses: Vec<(usize, Vec<f64>)> = (0..6).map(|d| (d, response(d))).collect();
-        let start: Vec<f64> = (0..9).map(|i| 0.1 * i as f64 - 0.35).collect();
-        let terms: Vec<(usize, f64)> = [(3, 0.7), (9, 5.0), (0, -1.3), (5, 2.2), (1, 1e-3), (4, -0.4), (2, 3.1)].into();
-        for count in 0..=terms.len() {
-            let mut expected = start.clone();
-            for &(d, a) in &terms[..count] {
-                if let Some((_, r)) = responses.iter().find(|(e, _)| *e == d) {
-                    expected.iter_mut().zip(r).for_each(|(y, x)| *y += a * x);
-                }
-            }
-            let mut state = start.clone();
-            let any = add_responses(&mut state, &responses, terms[..count].iter().copied());
-            assert_eq!(any, terms[..count].iter().any(|&(d, _)| d < 6), "{count} terms");
-            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-            assert_eq!(bits(&state), bits(&expected), "{count} terms");
-        }
     }
 }

@@ -91,19 +91,6 @@ fn rotated(w: &[f64; 4], d: &[f64; 4], c: &[f64; 4]) -> f64x4 {
     f64x4::from(*d) * f64x4::from(*w) + f64x4::from(*c) * swapped
 }
 
-/// y ← y + a0 x0 + a1 x1, element by element (the bits of two successive axpys).
-#[inline]
-pub fn axpy2(y: &mut [f64], a0: f64, x0: &[f64], a1: f64, x1: &[f64]) {
-    let whole = y.len() - y.len() % 4;
-    let (s0, s1) = (f64x4::splat(a0), f64x4::splat(a1));
-    for ((y, x0), x1) in y.as_chunks_mut::<4>().0.iter_mut().zip(lanes(x0).0).zip(lanes(x1).0) {
-        *y = (f64x4::from(*y) + s0 * f64x4::from(*x0) + s1 * f64x4::from(*x1)).to_array();
-    }
-    for k in whole..y.len() {
-        y[k] = y[k] + a0 * x0[k] + a1 * x1[k];
-    }
-}
-
 /// y ← y + a x over whole lanes of four (both lengths a multiple of four).
 #[inline]
 pub fn axpy_lanes(y: &mut [f64], a: f64, x: &[f64]) {
@@ -259,14 +246,6 @@ mod tests {
                 broken[bad] = f64::NAN;
                 prop_assert!(!add_terms_finite(&mut broken, &terms));
             }
-        }
-
-        #[test]
-        fn axpy2_is_two_axpys(y in values(11), x0 in values(11), x1 in values(11), a0 in -1.0f64..1.0, a1 in -1.0f64..1.0) {
-            let scalar: Vec<f64> = (0..11).map(|k| y[k] + a0 * x0[k] + a1 * x1[k]).collect();
-            let mut lanes = y.clone();
-            axpy2(&mut lanes, a0, &x0, a1, &x1);
-            prop_assert_eq!(bits(&lanes), bits(&scalar));
         }
     }
 
