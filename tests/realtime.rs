@@ -2,8 +2,12 @@
 //! past its deadline every fifth period misses exactly those periods, the hold policy keeps the
 //! run going and holds the last command, the stop policy stops it naming the period, and the
 //! sync log of the paced run replays bit for bit, misses included. Every run has a watchdog and
-//! its own service prefix. The controller period is 20 ms here, so the margins (10 ms either side
-//! of each deadline) dwarf the wake-up jitter of a loaded 2-core machine.
+//! its own service prefix. The controller period is 50 ms here, so the margins (25 ms either side
+//! of each deadline) dwarf the wake-up jitter of a loaded 2-core machine (up to 15 ms was seen
+//! with four busy loops beside the tests), and ΔtS is 1e-4 s, so the plant's 500 steps per period
+//! take ~1.5 ms. With 20 ms periods, ΔtS = 1e-5 s and 10 ms margins, the 2 000 steps per period
+//! took 5–11 ms, and on a CI machine whose core 0 (where paced plants pin) was shared by the two
+//! paced runs of this file they overran the period.
 
 use std::path::Path;
 
@@ -13,19 +17,21 @@ mod support;
 use support::{controller_with, rubsim, stderr};
 
 const ACTIVE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/active-500rpm.toml");
-/// 20 periods of 20 ms: ΔtC = 2000 ΔtS, the unbalance from t = 0.1 s.
-const PACED: [&str; 8] = [
+/// 20 periods of 50 ms: ΔtC = 500 ΔtS, the unbalance from t = 0.25 s.
+const PACED: [&str; 10] = [
     "--set",
-    "timing.dt_controller=0.02",
+    "timing.dt_controller=0.05",
     "--set",
-    "unbalance.t_on=0.1",
+    "timing.dt_plant=1e-4",
     "--set",
-    "timing.t_end=0.4",
+    "unbalance.t_on=0.25",
     "--set",
-    "metrics.steady_window=0.1",
+    "timing.t_end=1.0",
+    "--set",
+    "metrics.steady_window=0.25",
 ];
-/// The slow controller: it sleeps 30 ms (1.5 ΔtC) before answering periods 4, 9, 14 and 19.
-const SLOW: &str = "--fault-slow-every 5 --fault-slow-by 0.03";
+/// The slow controller: it sleeps 75 ms (1.5 ΔtC) before answering periods 4, 9, 14 and 19.
+const SLOW: &str = "--fault-slow-every 5 --fault-slow-by 0.075";
 
 fn summary(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("a summary")).unwrap()
@@ -50,7 +56,7 @@ fn paced_run(name: &str, policy: &str) -> (std::process::Output, std::path::Path
 }
 
 /// Hold: the misses are exactly the slow periods, each holds the command before it, the late
-/// answers are measured 10 ms after their deadline, and the paced run's log replays the plant
+/// answers are measured 25 ms after their deadline, and the paced run's log replays the plant
 /// bit for bit.
 #[test]
 fn a_slow_controller_misses_exactly_its_slow_periods_and_the_run_replays() {
@@ -65,9 +71,9 @@ fn a_slow_controller_misses_exactly_its_slow_periods_and_the_run_replays() {
         (Some(4), Some(4), Some(20))
     );
     assert_eq!(rt["miss_policy"], "hold");
-    // A late answer comes 30 ms after y_k, 10 ms after its deadline; the last one never.
+    // A late answer comes 75 ms after y_k, 25 ms after its deadline; the last one never.
     let max = rt["lateness"]["max_s"].as_f64().unwrap();
-    assert!((0.005..0.02).contains(&max), "largest lateness {max} s");
+    assert!((0.0125..0.05).contains(&max), "largest lateness {max} s");
     assert_eq!(rt["misses_unseen"].as_u64(), Some(1));
     assert!(out.join("lateness.svg").is_file());
 
@@ -96,7 +102,7 @@ fn the_stop_policy_ends_the_run_at_the_first_miss() {
     let (o, out) = paced_run("stop", "stop");
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let e = stderr(&o);
-    assert!(e.contains("the controller missed its deadline: no command for period k = 4 by t_{k+1} = 0.1 s"), "{e}");
+    assert!(e.contains("the controller missed its deadline: no command for period k = 4 by t_{k+1} = 0.25 s"), "{e}");
     let s = summary(&out);
     assert_eq!(s["status"], "failed");
     assert_eq!((s["realtime"]["misses"].as_u64(), s["realtime"]["first_miss"].as_u64()), (Some(1), Some(4)));
