@@ -174,6 +174,58 @@ fn signals_stop_an_in_process_run_with_its_records_whole() {
     }
 }
 
+/// `scenarios/NAME.toml` shortened into `dir`: the unbalance from t = 0, 0.3 s, the last 0.1 s
+/// steady.
+fn short_copy(dir: &Path, name: &str) -> String {
+    let text = std::fs::read_to_string(format!("{}/../scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let mut short = text.clone();
+    for (from, to) in [
+        ("t_on = 1.0 ", "t_on = 0.0 "),
+        ("t_end = 8.0 ", "t_end = 0.3 "),
+        ("steady_window = 2.0 ", "steady_window = 0.1 "),
+    ] {
+        assert_eq!(text.matches(from).count(), 1, "{name}: {from}");
+        short = short.replace(from, to);
+    }
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, short).unwrap();
+    path.display().to_string()
+}
+
+/// A signal stops `rubsim paper` in its speed pairs, after its co-simulations: the run in
+/// flight stops at a period's end with its records whole and its summary written, the pair's
+/// other run never starts, and no figure of the pair is drawn. Before, the co-simulations'
+/// supervisors had replaced the default end on Ctrl-C for the whole process, and the signal was
+/// taken and ignored: the paper ran to its end and exited 0.
+#[test]
+fn a_signal_stops_the_paper_after_its_cosimulations() {
+    let dir = temp_dir("paper-signal");
+    let (baseline, active) = (short_copy(&dir, "passive-500rpm"), short_copy(&dir, "active-500rpm"));
+    let out = dir.join("paper");
+    let pair = |name: &str| {
+        ["passive", "active"].map(|m| format!("{}/../scenarios/{name}-{m}.toml", env!("CARGO_MANIFEST_DIR")))
+    };
+    let (run_up, coast_down) = (pair("run-up"), pair("coast-down"));
+    let args = ["paper", "--out", out.to_str().unwrap(), "--baseline", &baseline, "--active", &active];
+    let pairs = ["--run-up", &run_up[0], &run_up[1], "--coast-down", &coast_down[0], &coast_down[1]];
+    let search = ["--mount-stiffness", "1e5", "--mount-damping", "1000", "--jobs", "1"];
+    let child = spawn(&[&args[..], &pairs, &search].concat());
+    // The run-up pair's passive run (10 s of simulated time) is the first run after them.
+    let passive = out.join("run-up/passive");
+    wait_for_log(&passive, 20_000);
+    signal(&format!("rubsim paper --out {}", out.display()), "-INT");
+    let o = watchdog(child, Duration::from_secs(30));
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("interrupted by Ctrl-C (SIGINT)"), "{}", stderr(&o));
+    let s = summary(&passive);
+    assert_eq!(s["status"], "failed");
+    let records = verified_records(&passive);
+    assert_eq!(rows(&passive), records, "the time series and the log hold the same periods");
+    assert!(records < 100_000, "stopped mid-run: {records} records");
+    assert!(!out.join("run-up/active").exists(), "no run starts after the signal");
+    assert!(!out.join("fig6-run-up-contact-force.svg").exists());
+}
+
 /// Failure 9: a controller that exits 0 at once is named as such, not as the plant's kill.
 #[test]
 fn a_controller_that_exits_early_is_named_with_its_code() {

@@ -353,3 +353,40 @@ fn an_interrupted_cosim_study_stops_and_resumes() {
     ok(&study(&[spec.to_str().unwrap(), "--out", fresh.to_str().unwrap(), "--quiet"], &[]));
     assert_eq!(std::fs::read(out.join("study.csv")).unwrap(), std::fs::read(fresh.join("study.csv")).unwrap());
 }
+
+/// Ctrl-C during an in-process study stops the point in flight at a period's end, with its
+/// records whole and its summary written: the point is left unfinished, no further point
+/// starts, and the restart reruns it. Before, the signal ended the process at once, and the
+/// point's last batch of records (up to 50 ms) was lost.
+#[test]
+fn an_interrupted_study_in_process_keeps_the_records_of_its_point() {
+    let dir = temp_dir("study", "interrupted-in-process");
+    let spec = write_study(&dir, "");
+    let out = dir.join("out");
+    let args = [spec.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "1", "--quiet"];
+    let child = Command::new(env!("CARGO_BIN_EXE_rubsim"))
+        .arg("study")
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let point = out.join("points/0000");
+    support::wait_for_log(&point, 20_000);
+    let pid = child.id().to_string();
+    assert!(Command::new("kill").args(["-INT", &pid]).status().unwrap().success());
+    let o = watchdog(child, Duration::from_secs(60));
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("the study was interrupted") && stderr(&o).contains("Ctrl-C"), "{}", stderr(&o));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(point.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["status"], "failed");
+    let records = support::verified_records(&point);
+    let rows = std::fs::read_to_string(point.join("timeseries.csv")).unwrap().lines().count() - 1;
+    assert_eq!(rows, records, "the time series and the log hold the same periods");
+    assert!(records < 13_000, "stopped mid-run: {records} of 13 000 periods");
+    assert!(!point.join("outcome.json").exists(), "an interrupted point is not finished");
+    assert!(!out.join("points/0001").exists(), "no point starts after the signal");
+    ok(&study(&args, &[]));
+    assert!(point.join("outcome.json").exists());
+}

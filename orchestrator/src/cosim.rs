@@ -204,6 +204,8 @@ pub fn run_two_process(
     out: &Path,
     options: &CosimOptions,
 ) -> anyhow::Result<RunMetrics> {
+    // The command's watch took the signal before this run's supervisor could see it.
+    rubsim_orchestrator::signals::check("the co-simulation started")?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let scenario_path = out.join("scenario.toml");
     plant::record::write_file(&scenario_path, setup::resolved(s)?.to_toml().as_bytes())?;
@@ -315,7 +317,7 @@ async fn supervise(mut plant: Process, mut controller: Process, out: &Path) -> a
         let _ = controller.end(SECOND_GRACE).await;
         let periods = recorded_periods(out);
         let why = format!("interrupted by {name}: both processes stopped after {periods} periods");
-        return Err(rubsim_orchestrator::study::Interrupted(why).into());
+        return Err(rubsim_orchestrator::signals::Interrupted(why).into());
     }
     let (plant_name, controller_name) = (plant.name, controller.name);
     let (p, c) = match first {

@@ -404,7 +404,7 @@ fn dispatch(command: Command) -> Result<(), Failure> {
                 }
                 controller => {
                     rubsim_orchestrator::signals::watch_stop();
-                    run::run_until(&s, controller, &scenario.scenario, &out, &rubsim_orchestrator::signals::STOP)?
+                    run::run(&s, controller, &scenario.scenario, &out)?
                 }
             };
             run::report(&s, &metrics, &out);
@@ -424,6 +424,7 @@ fn dispatch(command: Command) -> Result<(), Failure> {
                 pairs.push(paper::SpeedPair { name, passive: files[0].clone(), active: files[1].clone() });
             }
             let _claim = rundir::claim(&out, force).map_err(|e| Failure::Input(e.to_string()))?;
+            rubsim_orchestrator::signals::watch_stop();
             paper::paper(&configs.baseline, &active, &configs.grid(), &pairs, &configs.overrides, jobs, &out)?;
         }
         Command::Robustness { configs, map, mount, out, force } => {
@@ -452,7 +453,10 @@ fn dispatch(command: Command) -> Result<(), Failure> {
             let active = configs.active_configurations()?;
             let _claim = rundir::claim(&out, force).map_err(|e| Failure::Input(e.to_string()))?;
             println!("running {} configurations at {} points …", 1 + mounts.len() + active.len(), map.points());
+            rubsim_orchestrator::signals::watch_stop();
             let study = robustness::study(&map, &stiff, &mounts, &active, &configs.overrides, &out, jobs);
+            // The points the signal stopped or kept from starting are no outcome of the map.
+            rubsim_orchestrator::signals::check("robustness.json was written").map_err(anyhow::Error::from)?;
             study.print();
             plant::record::write_json(&out.join("robustness.json"), &study).map_err(anyhow::Error::from)?;
             println!("-> {}", out.join("robustness.json").display());

@@ -110,6 +110,8 @@ pub fn paper(
     run::report(&baseline, &stiff, &stiff_dir);
     println!("searching {} soft mounts …", grid.stiffness.len() * grid.damping.len());
     let search = soft_mount::search(baseline_file, overrides, &stiff, grid, &out.join("soft-mount"), jobs);
+    // The mounts a signal stopped are no outcome of the search.
+    rubsim_orchestrator::signals::check("the soft mounts' search was written")?;
     search.print();
     write_json(&out.join("soft-mount").join("search.json"), &search)?;
     let best = search.best().context("no soft mount of the grid kept the ring within its travel")?;

@@ -3,31 +3,23 @@
 use std::path::Path;
 
 use crate::setup;
+use crate::signals::{self, Interrupted, STOP};
 use controller::{ControllerConfig, ControllerState};
 use plant::metrics::RunMetrics;
-use plant::run::{passive, run_recorded, Computed, StopRequest};
+use plant::run::{passive, run_recorded, Computed, RunFailure};
 use plant::scenario::Scenario;
 
 /// Runs a scenario into `out`, with the controller library called in this process if there is
-/// one; the files hold everything recorded even if the run fails.
+/// one; the files hold everything recorded even if the run fails. Once a signal set
+/// [`signals::STOP`] (a command that called [`signals::watch_stop`]), the run stops after its
+/// period with its files flushed and its summary written, or does not start: [`Interrupted`].
 pub fn run(
     s: &Scenario,
     controller: Option<ControllerConfig>,
     scenario_file: &Path,
     out: &Path,
 ) -> anyhow::Result<RunMetrics> {
-    run_until(s, controller, scenario_file, out, &StopRequest::new())
-}
-
-/// [`run`] that stops after the period in which `stop` was set, its files flushed and its
-/// summary written (`rubsim run` sets it from a signal: [`crate::signals`]).
-pub fn run_until(
-    s: &Scenario,
-    controller: Option<ControllerConfig>,
-    scenario_file: &Path,
-    out: &Path,
-    stop: &StopRequest,
-) -> anyhow::Result<RunMetrics> {
+    signals::check("the run started")?;
     let resolved = setup::resolved(s)?.to_toml();
     let summary = match controller {
         Some(config) => {
@@ -37,11 +29,15 @@ pub fn run_until(
                 state = next;
                 command
             });
-            run_recorded(s, &resolved, out, scenario_file, "in-process", || Ok(link), stop)
+            run_recorded(s, &resolved, out, scenario_file, "in-process", || Ok(link), &STOP)
         }
-        None => run_recorded(s, &resolved, out, scenario_file, "in-process", || Ok(passive()), stop),
+        None => run_recorded(s, &resolved, out, scenario_file, "in-process", || Ok(passive()), &STOP),
     };
-    Ok(summary?.metrics)
+    match summary {
+        Ok(summary) => Ok(summary.metrics),
+        Err(e @ RunFailure::Stopped { .. }) if STOP.get().is_some() => Err(Interrupted(e.to_string()).into()),
+        Err(e) => Err(e.into()),
+    }
 }
 
 /// The whirl in a few words: direction, frequency and ratio to the spin.

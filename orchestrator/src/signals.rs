@@ -1,6 +1,7 @@
-//! Ctrl-C, SIGTERM and SIGHUP caught for a run in this process: the run stops at the end of a
-//! period with its records flushed and its summary written, instead of dying with them
-//! half-flushed (the records are flushed in batches, `plant::record::FLUSH_BYTES`).
+//! Ctrl-C, SIGTERM and SIGHUP caught for the runs of a command: a run in this process stops at
+//! the end of a period with its records flushed and its summary written, instead of dying with
+//! them half-flushed (the records are flushed in batches, `plant::record::FLUSH_BYTES`), and no
+//! further run starts.
 
 use plant::run::StopRequest;
 
@@ -33,12 +34,28 @@ pub fn watch(caught: impl FnOnce(&'static str) + Send + 'static) {
     let _ = started.recv();
 }
 
-/// The stop request of the run in this process, set by the first signal once [`watch_stop`] ran.
+/// The stop request of the runs in this process ([`crate::run::run`] passes it to each), set by
+/// the first signal once [`watch_stop`] ran: a command that runs scenarios calls that first.
 pub static STOP: StopRequest = StopRequest::new();
 
-/// Watches the signals into [`STOP`].
+/// Watches the signals into [`STOP`]; at most once per process (a second `watch` would never
+/// see the signal the first took).
 pub fn watch_stop() {
     watch(|name| {
         let _ = STOP.set(name);
     });
+}
+
+/// The error of a run that a signal stopped or kept from starting: not an outcome of its
+/// scenario (a study reruns such a point on a restart).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct Interrupted(pub String);
+
+/// `Err` once [`STOP`] is set: what comes `next` (a run, a file of results) is not to be.
+pub fn check(next: &str) -> Result<(), Interrupted> {
+    match STOP.get() {
+        Some(name) => Err(Interrupted(format!("interrupted by {name} before {next}"))),
+        None => Ok(()),
+    }
 }

@@ -164,12 +164,14 @@ pub fn dispatch(args: StudyArgs) -> Result<(), Failure> {
         }
     };
     let stop = Arc::new(AtomicBool::new(false));
-    if args.cosim {
-        // A co-simulation supervises its processes with tokio's signal handlers, which replace the
-        // default end on Ctrl-C for the whole process: the study watches the same signals and
-        // starts no further point (each running one is stopped by its own supervisor).
+    {
+        // The study starts no further point; each running one stops after its period (in
+        // process: signals::STOP) or is stopped by its supervisor (a co-simulation).
         let stop = stop.clone();
-        rubsim_orchestrator::signals::watch(move |_| stop.store(true, Ordering::SeqCst));
+        rubsim_orchestrator::signals::watch(move |name| {
+            let _ = rubsim_orchestrator::signals::STOP.set(name);
+            stop.store(true, Ordering::SeqCst);
+        });
     }
     let options = study::Options { jobs, shard, force: args.force, reporting, stop };
     let (results, table) = study::execute(&plan, &out, &options, &runner).map_err(input)?;

@@ -17,16 +17,11 @@ use super::results::StudyResults;
 use super::table::{Record, Status, Table};
 use super::{describe, Plan, StudyError};
 use crate::parallel;
+use crate::signals::Interrupted;
 
 /// One run of a point: scenario, its controller (none for a passive ring), the scenario file and
-/// the run directory; the metrics or why it failed.
+/// the run directory; the metrics or why it failed ([`Interrupted`] when a signal stopped it).
 pub type Runner = dyn Fn(&Scenario, Option<ControllerConfig>, &Path, &Path) -> anyhow::Result<RunMetrics> + Sync;
-
-/// The error a runner returns when its run was interrupted (Ctrl-C, SIGTERM, SIGHUP): not an
-/// outcome of its point, which stays unfinished and is rerun on a restart; the study stops.
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct Interrupted(pub String);
 
 /// The I-th of N slices of a study: the points p with p mod N = I.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

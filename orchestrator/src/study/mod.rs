@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 
 use plant::scenario::Scenario;
 
-pub use execute::{execute, Interrupted, Options, Runner, Shard, Timing};
+pub use execute::{execute, Options, Runner, Shard, Timing};
 pub use points::{expand, literal, Point};
 pub use progress::Reporting;
 pub use results::{merge, StudyResults};
