@@ -90,6 +90,17 @@ fn study(args: &[&str], env: &[(&str, &str)]) -> std::process::Output {
     watchdog(command.spawn().unwrap(), Duration::from_secs(120))
 }
 
+/// `rubsim study ARGS` started in the background, its output piped (for [`watchdog`]).
+fn spawn_study(args: &[&str]) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_rubsim"))
+        .arg("study")
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
 fn ok(o: &std::process::Output) {
     assert!(o.status.success(), "exit {:?}: {}", o.status.code(), stderr(o));
 }
@@ -327,13 +338,7 @@ fn an_interrupted_cosim_study_stops_and_resumes() {
     let spec = write_study(&dir, "");
     let out = dir.join("out");
     let args = [spec.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "1", "--quiet", "--cosim"];
-    let child = Command::new(env!("CARGO_BIN_EXE_rubsim"))
-        .arg("study")
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = spawn_study(&args);
     // Points 0 and 1 are the stiff ring (in process); point 2 is the first co-simulation.
     let start = Instant::now();
     while !out.join("points/0002/controller.log").exists() {
@@ -364,13 +369,7 @@ fn an_interrupted_study_in_process_keeps_the_records_of_its_point() {
     let spec = write_study(&dir, "");
     let out = dir.join("out");
     let args = [spec.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "1", "--quiet"];
-    let child = Command::new(env!("CARGO_BIN_EXE_rubsim"))
-        .arg("study")
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = spawn_study(&args);
     let point = out.join("points/0000");
     support::wait_for_log(&point, 20_000);
     let pid = child.id().to_string();
