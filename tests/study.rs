@@ -171,13 +171,7 @@ fn a_killed_study_resumes_without_redoing_a_finished_point() {
     let spec = write_study(&dir, "");
     let out = dir.join("out");
     let args = [spec.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "1", "--quiet"];
-    let mut child = Command::new(env!("CARGO_BIN_EXE_rubsim"))
-        .arg("study")
-        .args(args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_study(&args);
     let first = out.join("points/0000/outcome.json");
     let start = Instant::now();
     while !first.exists() {
