@@ -53,6 +53,40 @@ fn two_processes_give_bit_identical_files_to_one_process_in_every_wait_mode() {
     }
 }
 
+fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+/// A controller that sleeps 10 ms before 12 of its 6 000 answers sets the pace in those
+/// periods: the plant waits for each at least 10 ms less the rest of its period, counts them in
+/// `summary.json` and says so; the files are those of the run in process, which counts no wait.
+#[test]
+fn the_periods_a_slow_controller_sets_the_pace_in_are_counted() {
+    let dir = temp_dir("pace");
+    let reference = dir.join("in-process");
+    let mut args = active(&reference, &SHORT);
+    args.push("--in-process".into());
+    assert!(run(&strs(&args)).status.success());
+    assert!(summary(&reference)["performance"].get("controller_waits").is_none());
+    let slow = controller_with(&dir, "--fault-slow-every 500 --fault-slow-by 0.010");
+    let out = dir.join("slow");
+    let o = run(&strs(&active(&out, &[&SHORT[..], &["--controller", slow.to_str().unwrap()]].concat())));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let performance = &summary(&out)["performance"];
+    let waits = &performance["controller_waits"];
+    let (periods, wait_s) = (waits["periods"].as_u64().unwrap(), waits["wait_s"].as_f64().unwrap());
+    assert!(periods >= 12, "{waits}");
+    assert!(wait_s >= 12.0 * 0.0099 && wait_s < performance["wall_s"].as_f64().unwrap(), "{performance}");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains(&format!("pace: the plant waited for the controller in {periods} of 6000 periods")),
+        "{stdout}"
+    );
+    for file in ["sync.log", "timeseries.csv"] {
+        assert_eq!(std::fs::read(out.join(file)).unwrap(), std::fs::read(reference.join(file)).unwrap(), "{file}");
+    }
+}
+
 #[test]
 fn two_runs_at_once_do_not_see_each_other() {
     let dir = temp_dir("parallel");

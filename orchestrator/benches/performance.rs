@@ -195,11 +195,12 @@ fn ipc_round_trips() {
     println!("| pipe pair, blocking | {median:.2} | {p99:.2} |");
 }
 
-/// Wall time of `rubsim run` on the active reference with `extra` arguments [s], best of 3.
-fn rubsim_wall(extra: &[&str]) -> f64 {
+/// Wall time of `rubsim run` on the active reference with `extra` arguments [s], best of 3,
+/// with that run's periods in which the plant waited for the controller (two processes).
+fn rubsim_wall(extra: &[&str]) -> (f64, Option<plant::record::ControllerWaits>) {
     let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/active-500rpm.toml");
     let out = std::env::temp_dir().join(format!("rubsim-bench-run-{}", std::process::id()));
-    let mut best = f64::INFINITY;
+    let (mut best, mut waits) = (f64::INFINITY, None);
     for _ in 0..3 {
         let mut args = vec!["run".to_string(), scenario.display().to_string(), "--force".into(), "--out".into()];
         args.push(out.display().to_string());
@@ -208,26 +209,31 @@ fn rubsim_wall(extra: &[&str]) -> f64 {
             Command::new(env!("CARGO_BIN_EXE_rubsim")).args(&args).stdout(Stdio::null()).status().expect("rubsim");
         assert!(status.success(), "rubsim {args:?}");
         let summary = plant::record::Summary::read(&out).expect("summary");
-        best = best.min(summary.performance.wall_s);
+        if summary.performance.wall_s < best {
+            (best, waits) = (summary.performance.wall_s, summary.performance.controller_waits);
+        }
     }
     let _ = std::fs::remove_dir_all(&out);
-    best
+    (best, waits)
 }
 
 fn cosim_table() {
     println!("\n## The active reference run (8 s simulated), best of 3\n");
-    println!("| mode | wall s | real-time factor |");
-    println!("|---|---|---|");
-    let dense = rubsim_wall(&["--in-process", "--set", MAPS[0]]);
-    println!("| in process, dense map | {dense:.3} | {:.2} |", 8.0 / dense);
-    let inside = rubsim_wall(&["--in-process"]);
-    println!("| in process, modal | {inside:.3} | {:.2} |", 8.0 / inside);
+    println!("| mode | wall s | real-time factor | periods the plant waited for the controller, s waited |");
+    println!("|---|---|---|---|");
+    let (dense, _) = rubsim_wall(&["--in-process", "--set", MAPS[0]]);
+    println!("| in process, dense map | {dense:.3} | {:.2} | |", 8.0 / dense);
+    let (inside, _) = rubsim_wall(&["--in-process"]);
+    println!("| in process, modal | {inside:.3} | {:.2} | |", 8.0 / inside);
     for wait in ["hybrid", "spin", "block"] {
-        let apart = rubsim_wall(&["--wait", wait]);
+        let (apart, waits) = rubsim_wall(&["--wait", wait]);
+        let waits = waits.expect("a two-process run counts its waits");
         println!(
-            "| two processes, modal, {wait} | {apart:.3} | {:.2} (× {:.3} of in process) |",
+            "| two processes, modal, {wait} | {apart:.3} | {:.2} (× {:.3} of in process) | {} of 80 000, {:.3} |",
             8.0 / apart,
-            apart / inside
+            apart / inside,
+            waits.periods,
+            waits.wait_s
         );
     }
 }

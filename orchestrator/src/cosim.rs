@@ -273,6 +273,17 @@ fn ensure_summary(
     Ok(())
 }
 
+/// One line on who set the pace of a lock-step run: the periods in which the plant, its period
+/// integrated, found no u_k yet and waited for the controller (docs/protocol.md).
+pub fn report_pace(summary: &Summary) {
+    let Some(w) = summary.performance.controller_waits else { return };
+    let periods = (summary.performance.simulated_s / summary.dt_controller).round();
+    println!(
+        "pace: the plant waited for the controller in {} of {periods} periods, {:.3} s of the run's {:.3} s",
+        w.periods, w.wait_s, summary.performance.wall_s
+    );
+}
+
 /// Periods recorded so far: the complete rows of `timeseries.csv`, counted through a buffer of
 /// fixed size (memory constant in t_end).
 fn recorded_periods(out: &Path) -> usize {

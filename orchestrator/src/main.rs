@@ -394,11 +394,15 @@ fn dispatch(command: Command) -> Result<(), Failure> {
                         ..cosim::CosimOptions::lock_step(binary, wait, peer_timeout)
                     };
                     let outcome = cosim::run_two_process(&s, config, &scenario.scenario, &out, &options);
-                    if let Some(r) = plant::record::Summary::read(&out).ok().and_then(|x| x.realtime) {
+                    let summary = plant::record::Summary::read(&out).ok();
+                    if let Some(r) = summary.as_ref().and_then(|x| x.realtime.as_ref()) {
                         // The report must not hide why a run failed.
-                        if let Err(e) = realtime_cmd::report(&r, &out) {
+                        if let Err(e) = realtime_cmd::report(r, &out) {
                             eprintln!("warning: {e:#}");
                         }
+                    }
+                    if let Some(summary) = &summary {
+                        cosim::report_pace(summary);
                     }
                     outcome?
                 }

@@ -163,6 +163,20 @@ pub struct Performance {
     pub mean_contact_iterations: f64,
     /// Steps after which positions were projected.
     pub projections: u64,
+    /// A controller in another process: the periods in which the plant had to wait for u_k.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller_waits: Option<ControllerWaits>,
+}
+
+/// The periods of a two-process run in which u_k had not come when the plant, its period
+/// integrated, looked for it: the periods the controller set the pace in, not the plant
+/// (docs/protocol.md, "Who sets the pace").
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ControllerWaits {
+    /// Periods in which the plant waited [-].
+    pub periods: u64,
+    /// Wall time it waited in them [s].
+    pub wait_s: f64,
 }
 
 /// Whether a run reached its end.
@@ -225,6 +239,7 @@ pub struct Recorder {
     /// [`FLUSH_INTERVAL`] (a test sets another).
     interval: Duration,
     realtime: Option<RealtimeReport>,
+    controller_waits: Option<ControllerWaits>,
 }
 
 impl Recorder {
@@ -252,12 +267,18 @@ impl Recorder {
             flushed: Instant::now(),
             interval: FLUSH_INTERVAL,
             realtime: None,
+            controller_waits: None,
         })
     }
 
     /// A real-time run's timing report, for `summary.json`.
     pub fn attach_realtime(&mut self, report: RealtimeReport) {
         self.realtime = Some(report);
+    }
+
+    /// The periods the plant waited for its controller, for `summary.json`.
+    pub fn attach_controller_waits(&mut self, waits: Option<ControllerWaits>) {
+        self.controller_waits = waits;
     }
 
     /// Records one period in both files; flushes both, the log first, once [`FLUSH_BYTES`] of
@@ -311,6 +332,7 @@ impl Recorder {
             max_contact_iterations: stats.max_iterations,
             mean_contact_iterations: stats.iterations as f64 / stats.steps_with_laws.max(1) as f64,
             projections: stats.projections,
+            controller_waits: self.controller_waits,
         };
         let mut summary = Summary::new(s, scenario_file, transport, error, self.metrics.finish(), performance, "plant");
         summary.realtime = self.realtime;
@@ -448,6 +470,7 @@ impl Summary {
             max_contact_iterations,
             mean_contact_iterations: 0.0,
             projections: 0,
+            controller_waits: None,
         };
         let error = format!("{error} (summary written by the orchestrator from {periods} recorded periods)");
         Self::new(s, scenario_file, transport, Some(error), metrics.finish(), performance, "orchestrator")

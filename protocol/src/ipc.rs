@@ -219,6 +219,19 @@ pub struct Endpoint<
     last_signal_poll: std::cell::Cell<Instant>,
     /// When a message last came in a real-time wait ([`crate::realtime::now_ns`], ns).
     last_heard_ns: std::cell::Cell<u64>,
+    /// The lock-step receives that found nothing at their first look.
+    waits: std::cell::Cell<Waits>,
+}
+
+/// The lock-step receives ([`Endpoint::receive`]) that had to wait: the peer's message was not
+/// there at the first look. On the plant's side these are the periods in which the controller,
+/// not the plant, set the pace (docs/protocol.md, "Who sets the pace").
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Waits {
+    /// Receives that waited [-].
+    pub count: u64,
+    /// Wall time they waited, from the first empty look to the message [s].
+    pub seconds: f64,
 }
 
 enum HelloPort {
@@ -338,6 +351,7 @@ impl<Tx: std::fmt::Debug + ZeroCopySend + Copy + 'static, Rx: std::fmt::Debug + 
             timeouts,
             last_signal_poll,
             last_heard_ns,
+            waits: std::cell::Cell::new(Waits::default()),
         })
     }
 
@@ -362,6 +376,11 @@ impl<Tx: std::fmt::Debug + ZeroCopySend + Copy + 'static, Rx: std::fmt::Debug + 
             }
             _ => Err(IpcError::PeerDied { peer: self.peer_name, k }),
         }
+    }
+
+    /// The receives so far that found nothing at their first look, and how long they waited.
+    pub fn waits(&self) -> Waits {
+        self.waits.get()
     }
 
     /// Waits for the peer's message of period `k` (`key` reads its k). Every 100 ms of wall
@@ -392,7 +411,27 @@ impl<Tx: std::fmt::Debug + ZeroCopySend + Copy + 'static, Rx: std::fmt::Debug + 
                 }
             }
         };
+        // A message already there costs no look at the clock.
+        if let Some(v) = poll()? {
+            return Ok(v);
+        }
         let started = Instant::now();
+        let got = self.wait_for(k, poll, started);
+        let mut waits = self.waits.get();
+        waits.count += 1;
+        waits.seconds += started.elapsed().as_secs_f64();
+        self.waits.set(waits);
+        got
+    }
+
+    /// Polls with `poll` until it gives the message, spinning, blocking or both as the wait mode
+    /// says, and checks the peer every [`SLICE`] from `started`.
+    fn wait_for(
+        &self,
+        k: u64,
+        poll: impl Fn() -> Result<Option<Rx>, IpcError>,
+        started: Instant,
+    ) -> Result<Rx, IpcError> {
         let mut last_check = started;
         if self.mode != WaitMode::Block {
             loop {

@@ -13,6 +13,7 @@ use protocol::ipc::{Hello, IpcError, PlantEndpoint, Timeouts, WaitMode};
 use protocol::{ActuatorCommand, Phase, SensorFrame};
 use rubsim_plant::pacing::{Grant, MissPolicy, Scheduling};
 use rubsim_plant::realtime::{run_recorded_realtime, Answer, DeadlineLink, RealtimeOptions};
+use rubsim_plant::record::ControllerWaits;
 use rubsim_plant::run::{run_recorded, ControllerLink, StopRequest};
 use rubsim_plant::scenario::{Mode, Scenario};
 
@@ -102,6 +103,11 @@ impl ControllerLink for Remote {
         let c = self.endpoint.receive(k, |c| c.k)?;
         self.check(k, &c)?;
         Ok(c)
+    }
+
+    fn waits(&self) -> Option<ControllerWaits> {
+        let w = self.endpoint.waits();
+        Some(ControllerWaits { periods: w.count, wait_s: w.seconds })
     }
 }
 
