@@ -67,15 +67,18 @@ fn the_periods_a_slow_controller_sets_the_pace_in_are_counted() {
     let mut args = active(&reference, &SHORT);
     args.push("--in-process".into());
     assert!(run(&strs(&args)).status.success());
-    assert!(summary(&reference)["performance"].get("controller_waits").is_none());
+    assert!(summary(&reference)["performance"].get("transport").is_none());
     let slow = controller_with(&dir, "--fault-slow-every 500 --fault-slow-by 0.010");
     let out = dir.join("slow");
     let o = run(&strs(&active(&out, &[&SHORT[..], &["--controller", slow.to_str().unwrap()]].concat())));
     assert!(o.status.success(), "{}", stderr(&o));
     let performance = &summary(&out)["performance"];
-    let waits = &performance["controller_waits"];
-    let (periods, wait_s) = (waits["periods"].as_u64().unwrap(), waits["wait_s"].as_f64().unwrap());
-    assert!(periods >= 12, "{waits}");
+    let transport = &performance["transport"];
+    let (periods, wait_s) = (transport["waited_periods"].as_u64().unwrap(), transport["wait_s"].as_f64().unwrap());
+    assert!(periods >= 12, "{transport}");
+    for cost in ["publish_s", "take_s"] {
+        assert!(transport[cost].as_f64().unwrap() > 0.0 && transport[cost].as_f64().unwrap() < 1e-3, "{transport}");
+    }
     assert!(wait_s >= 12.0 * 0.0099 && wait_s < performance["wall_s"].as_f64().unwrap(), "{performance}");
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(

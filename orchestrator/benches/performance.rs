@@ -196,11 +196,11 @@ fn ipc_round_trips() {
 }
 
 /// Wall time of `rubsim run` on the active reference with `extra` arguments [s], best of 3,
-/// with that run's periods in which the plant waited for the controller (two processes).
-fn rubsim_wall(extra: &[&str]) -> (f64, Option<plant::record::ControllerWaits>) {
+/// with that run's transport costs (two processes).
+fn rubsim_wall(extra: &[&str]) -> (f64, Option<plant::record::Transport>) {
     let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/active-500rpm.toml");
     let out = std::env::temp_dir().join(format!("rubsim-bench-run-{}", std::process::id()));
-    let (mut best, mut waits) = (f64::INFINITY, None);
+    let (mut best, mut transport) = (f64::INFINITY, None);
     for _ in 0..3 {
         let mut args = vec!["run".to_string(), scenario.display().to_string(), "--force".into(), "--out".into()];
         args.push(out.display().to_string());
@@ -210,30 +210,34 @@ fn rubsim_wall(extra: &[&str]) -> (f64, Option<plant::record::ControllerWaits>) 
         assert!(status.success(), "rubsim {args:?}");
         let summary = plant::record::Summary::read(&out).expect("summary");
         if summary.performance.wall_s < best {
-            (best, waits) = (summary.performance.wall_s, summary.performance.controller_waits);
+            (best, transport) = (summary.performance.wall_s, summary.performance.transport);
         }
     }
     let _ = std::fs::remove_dir_all(&out);
-    (best, waits)
+    (best, transport)
 }
 
 fn cosim_table() {
     println!("\n## The active reference run (8 s simulated), best of 3\n");
-    println!("| mode | wall s | real-time factor | periods the plant waited for the controller, s waited |");
-    println!("|---|---|---|---|");
+    println!(
+        "| mode | wall s | real-time factor | periods the plant waited for u_k, s | publish y_k µs | take u_k µs |"
+    );
+    println!("|---|---|---|---|---|---|");
     let (dense, _) = rubsim_wall(&["--in-process", "--set", MAPS[0]]);
-    println!("| in process, dense map | {dense:.3} | {:.2} | |", 8.0 / dense);
+    println!("| in process, dense map | {dense:.3} | {:.2} | | | |", 8.0 / dense);
     let (inside, _) = rubsim_wall(&["--in-process"]);
-    println!("| in process, modal | {inside:.3} | {:.2} | |", 8.0 / inside);
+    println!("| in process, modal | {inside:.3} | {:.2} | | | |", 8.0 / inside);
     for wait in ["hybrid", "spin", "block"] {
-        let (apart, waits) = rubsim_wall(&["--wait", wait]);
-        let waits = waits.expect("a two-process run counts its waits");
+        let (apart, transport) = rubsim_wall(&["--wait", wait]);
+        let t = transport.expect("a two-process run reports its transport");
         println!(
-            "| two processes, modal, {wait} | {apart:.3} | {:.2} (× {:.3} of in process) | {} of 80 000, {:.3} |",
+            "| two processes, modal, {wait} | {apart:.3} | {:.2} (× {:.3} of in process) | {} of 80 000, {:.3} | {:.2} | {:.2} |",
             8.0 / apart,
             apart / inside,
-            waits.periods,
-            waits.wait_s
+            t.waited_periods,
+            t.wait_s,
+            t.publish_s * 1e6,
+            t.take_s * 1e6
         );
     }
 }

@@ -274,13 +274,19 @@ fn ensure_summary(
 }
 
 /// One line on who set the pace of a lock-step run: the periods in which the plant, its period
-/// integrated, found no u_k yet and waited for the controller (docs/protocol.md).
+/// integrated, found no u_k yet and waited for the controller, and what the exchange cost the
+/// plant in the others (docs/protocol.md).
 pub fn report_pace(summary: &Summary) {
-    let Some(w) = summary.performance.controller_waits else { return };
+    let Some(t) = summary.performance.transport else { return };
     let periods = (summary.performance.simulated_s / summary.dt_controller).round();
     println!(
-        "pace: the plant waited for the controller in {} of {periods} periods, {:.3} s of the run's {:.3} s",
-        w.periods, w.wait_s, summary.performance.wall_s
+        "pace: the plant waited for the controller in {} of {periods} periods, {:.3} s of the run's {:.3} s; \
+         publishing y_k took it {:.2} µs a period, taking u_k {:.2} µs",
+        t.waited_periods,
+        t.wait_s,
+        summary.performance.wall_s,
+        t.publish_s * 1e6,
+        t.take_s * 1e6
     );
 }
 

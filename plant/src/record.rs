@@ -163,21 +163,31 @@ pub struct Performance {
     pub mean_contact_iterations: f64,
     /// Steps after which positions were projected.
     pub projections: u64,
-    /// A controller in another process: the periods in which the plant had to wait for u_k.
+    /// A controller in another process: what the exchange with it cost the plant.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub controller_waits: Option<ControllerWaits>,
+    pub transport: Option<Transport>,
 }
 
-/// The periods of a two-process run in which u_k had not come when the plant, its period
-/// integrated, looked for it: the periods the controller set the pace in, not the plant
-/// (docs/protocol.md, "Who sets the pace").
+/// What the exchange with a controller in another process cost the plant (docs/protocol.md,
+/// "Who sets the pace"): the periods in which u_k had not come when the plant, its period
+/// integrated, looked for it (the controller set their pace), and the plant's own share of
+/// every period, the publish of y_k and the take of u_k.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct ControllerWaits {
-    /// Periods in which the plant waited [-].
-    pub periods: u64,
-    /// Wall time it waited in them [s].
+pub struct Transport {
+    /// Periods in which the plant waited for u_k [-].
+    pub waited_periods: u64,
+    /// Wall time it waited in them, from the first empty look to the command [s].
     pub wait_s: f64,
+    /// Mean wall time of publishing y_k [s], over every [`TIMED_EVERY`]th period.
+    pub publish_s: f64,
+    /// Mean wall time of taking u_k when it was there at the first look [s], over every
+    /// [`TIMED_EVERY`]th period.
+    pub take_s: f64,
 }
+
+/// The periods whose publish and take a two-process plant times: one in this many, so that the
+/// clock's reads (about 30 ns each) cost the run nothing it could measure.
+pub const TIMED_EVERY: u64 = 64;
 
 /// Whether a run reached its end.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -239,7 +249,7 @@ pub struct Recorder {
     /// [`FLUSH_INTERVAL`] (a test sets another).
     interval: Duration,
     realtime: Option<RealtimeReport>,
-    controller_waits: Option<ControllerWaits>,
+    transport: Option<Transport>,
 }
 
 impl Recorder {
@@ -267,7 +277,7 @@ impl Recorder {
             flushed: Instant::now(),
             interval: FLUSH_INTERVAL,
             realtime: None,
-            controller_waits: None,
+            transport: None,
         })
     }
 
@@ -277,8 +287,8 @@ impl Recorder {
     }
 
     /// The periods the plant waited for its controller, for `summary.json`.
-    pub fn attach_controller_waits(&mut self, waits: Option<ControllerWaits>) {
-        self.controller_waits = waits;
+    pub fn attach_transport(&mut self, waits: Option<Transport>) {
+        self.transport = waits;
     }
 
     /// Records one period in both files; flushes both, the log first, once [`FLUSH_BYTES`] of
@@ -332,7 +342,7 @@ impl Recorder {
             max_contact_iterations: stats.max_iterations,
             mean_contact_iterations: stats.iterations as f64 / stats.steps_with_laws.max(1) as f64,
             projections: stats.projections,
-            controller_waits: self.controller_waits,
+            transport: self.transport,
         };
         let mut summary = Summary::new(s, scenario_file, transport, error, self.metrics.finish(), performance, "plant");
         summary.realtime = self.realtime;
@@ -470,7 +480,7 @@ impl Summary {
             max_contact_iterations,
             mean_contact_iterations: 0.0,
             projections: 0,
-            controller_waits: None,
+            transport: None,
         };
         let error = format!("{error} (summary written by the orchestrator from {periods} recorded periods)");
         Self::new(s, scenario_file, transport, Some(error), metrics.finish(), performance, "orchestrator")

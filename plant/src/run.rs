@@ -42,9 +42,9 @@ pub trait ControllerLink {
     fn publish(&mut self, frame: &SensorFrame) -> Result<(), Self::Error>;
     /// u_k, at t_{k+1}.
     fn collect(&mut self, k: u64) -> Result<ActuatorCommand, Self::Error>;
-    /// The periods whose u_k was not there yet when the plant came to collect it, for a
-    /// controller in another process; `None` for one computed in this process, which never is.
-    fn waits(&self) -> Option<crate::record::ControllerWaits> {
+    /// What the exchange cost the plant, for a controller in another process; `None` for one
+    /// computed in this process, whose u_k is there when the plant collects it.
+    fn transport(&self) -> Option<crate::record::Transport> {
         None
     }
 }
@@ -255,7 +255,7 @@ pub fn run_recorded<C: ControllerLink>(
 ) -> Result<crate::record::Summary, RunFailure> {
     let drive = |rig: &mut Rig, link: &mut C, recorder: &mut crate::record::Recorder| {
         let outcome = run_closed_loop_until(rig, s.periods(), link, |sample| recorder.record(sample), stop);
-        recorder.attach_controller_waits(link.waits());
+        recorder.attach_transport(link.transport());
         outcome.err().map(|e| e.to_string())
     };
     record_run(s, resolved, out, scenario_file, transport, connect, drive)

@@ -6,14 +6,14 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use clap::Parser;
 use protocol::ipc::{Hello, IpcError, PlantEndpoint, Timeouts, WaitMode};
 use protocol::{ActuatorCommand, Phase, SensorFrame};
 use rubsim_plant::pacing::{Grant, MissPolicy, Scheduling};
 use rubsim_plant::realtime::{run_recorded_realtime, Answer, DeadlineLink, RealtimeOptions};
-use rubsim_plant::record::ControllerWaits;
+use rubsim_plant::record::{Transport, TIMED_EVERY};
 use rubsim_plant::run::{run_recorded, ControllerLink, StopRequest};
 use rubsim_plant::scenario::{Mode, Scenario};
 
@@ -69,6 +69,9 @@ struct Remote {
     endpoint: PlantEndpoint,
     /// |i| ≤ this for an active ring [A].
     current_limit: f64,
+    /// The publishes and the takes timed so far ([`TIMED_EVERY`]): how many, how long in all.
+    published: (u64, Duration),
+    taken: (u64, Duration),
 }
 
 impl Remote {
@@ -96,18 +99,39 @@ impl ControllerLink for Remote {
     type Error = LinkError;
 
     fn publish(&mut self, frame: &SensorFrame) -> Result<(), LinkError> {
-        Ok(self.endpoint.send(*frame)?)
+        if !frame.k.is_multiple_of(TIMED_EVERY) {
+            return Ok(self.endpoint.send(*frame)?);
+        }
+        let started = Instant::now();
+        self.endpoint.send(*frame)?;
+        self.published = (self.published.0 + 1, self.published.1 + started.elapsed());
+        Ok(())
     }
 
     fn collect(&mut self, k: u64) -> Result<ActuatorCommand, LinkError> {
-        let c = self.endpoint.receive(k, |c| c.k)?;
+        let c = if k.is_multiple_of(TIMED_EVERY) {
+            let (waited, started) = (self.endpoint.waits().count, Instant::now());
+            let c = self.endpoint.receive(k, |c| c.k)?;
+            if self.endpoint.waits().count == waited {
+                self.taken = (self.taken.0 + 1, self.taken.1 + started.elapsed());
+            }
+            c
+        } else {
+            self.endpoint.receive(k, |c| c.k)?
+        };
         self.check(k, &c)?;
         Ok(c)
     }
 
-    fn waits(&self) -> Option<ControllerWaits> {
+    fn transport(&self) -> Option<Transport> {
         let w = self.endpoint.waits();
-        Some(ControllerWaits { periods: w.count, wait_s: w.seconds })
+        let mean = |(n, total): (u64, Duration)| total.as_secs_f64() / n.max(1) as f64;
+        Some(Transport {
+            waited_periods: w.count,
+            wait_s: w.seconds,
+            publish_s: mean(self.published),
+            take_s: mean(self.taken),
+        })
     }
 }
 
@@ -212,7 +236,7 @@ fn main() -> ExitCode {
     let transport = format!("two-process {}", args.service);
     let connect = || {
         let endpoint = PlantEndpoint::connect(&args.service, mode, timeouts, &expected)?;
-        Ok(Remote { endpoint, current_limit })
+        Ok(Remote { endpoint, current_limit, published: (0, Duration::ZERO), taken: (0, Duration::ZERO) })
     };
     let outcome = if args.realtime {
         let options = RealtimeOptions { miss_policy: args.miss, wait: mode, scheduling };
