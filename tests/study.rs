@@ -163,6 +163,31 @@ fn a_two_by_two_study_gives_its_table() {
     ok(&best);
     let text = String::from_utf8_lossy(&best.stdout);
     assert!(text.contains("1. ") && text.contains("Pareto front of contact.peak_force_n"), "{text}");
+    // The study's points reuse the decomposition of the rotor block they share; each point's
+    // resolved scenario, run in a process of its own, gives its files to the byte.
+    for p in [0, 5] {
+        let point = out.join(format!("points/{p:04}"));
+        let alone = dir.join(format!("alone-{p}"));
+        let run = Command::new(env!("CARGO_BIN_EXE_rubsim"))
+            .args([
+                "run",
+                point.join("scenario.toml").to_str().unwrap(),
+                "--in-process",
+                "--out",
+                alone.to_str().unwrap(),
+            ])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        ok(&watchdog(run, Duration::from_secs(60)));
+        for file in ["timeseries.csv", "sync.log"] {
+            assert!(
+                std::fs::read(point.join(file)).unwrap() == std::fs::read(alone.join(file)).unwrap(),
+                "point {p}: {file}"
+            );
+        }
+    }
 }
 
 #[test]

@@ -157,7 +157,7 @@ impl ModalBlock {
         balanced.view_mut((0, m), (m, m)).copy_from(&((&eye + &uu) * 0.5));
         balanced.view_mut((m, 0), (m, m)).copy_from(&(&pq * h));
         balanced.view_mut((m, m), (m, m)).copy_from(&uu);
-        let mut form = ModalForm::new(&balanced)?;
+        let mut form = ModalForm::of(&balanced)?;
         let modes = form.modes();
         form.rows.view_mut((0, m), (modes, m)).iter_mut().for_each(|z| *z *= h);
         form.columns.view_mut((m, 0), (m, modes)).iter_mut().for_each(|z| *z /= h);

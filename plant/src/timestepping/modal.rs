@@ -2,9 +2,19 @@
 //! in modal coordinates"). Each conjugate pair of eigenvalues becomes one complex modal
 //! coordinate w_k = ξ_k + i η_k, kept in real arithmetic; a real eigenvalue gives a real one.
 
+use std::sync::{Mutex, PoisonError};
+
 use nalgebra::{Complex, DMatrix, DVector};
 
 type C64 = Complex<f64>;
+
+/// Decompositions made in this process, the newest last, each with the exact bits of its map
+/// (its dimensions first). The points of a study, the runs of `rubsim paper` and of a
+/// robustness map that change neither the rotor, its bearings, the speed nor ΔtS build the same
+/// rotor block, and its decomposition is 95 % of a rig's build.
+static MADE: Mutex<Vec<(Vec<u64>, Option<ModalForm>)>> = Mutex::new(Vec::new());
+/// Decompositions [`MADE`] keeps: the oldest goes first.
+const REMEMBERED: usize = 8;
 
 /// Largest accepted ‖A − V Λ V⁻¹‖_max / ‖A‖_max: the decomposition must reproduce the map to a
 /// few hundred roundings, or the block keeps the dense map.
@@ -38,6 +48,24 @@ pub struct ModalForm {
 }
 
 impl ModalForm {
+    /// [`Self::new`], or a copy of the decomposition of the same map made before in this process:
+    /// the same bits, since [`Self::new`] is a function of the bits of `a` alone.
+    pub fn of(a: &DMatrix<f64>) -> Option<Self> {
+        let key: Vec<u64> =
+            [a.nrows() as u64, a.ncols() as u64].into_iter().chain(a.iter().map(|x| x.to_bits())).collect();
+        let made = || MADE.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some((_, form)) = made().iter().find(|(k, _)| *k == key) {
+            return form.clone();
+        }
+        let form = Self::new(a);
+        let mut made = made();
+        if made.len() == REMEMBERED {
+            made.remove(0);
+        }
+        made.push((key, form.clone()));
+        form
+    }
+
     /// Diagonalises `a`; `None` if the Schur form fails, the eigenvalues do not pair, or the
     /// result misses [`RECONSTRUCTION_TOLERANCE`] or [`CONDITION_LIMIT`].
     pub fn new(a: &DMatrix<f64>) -> Option<Self> {
@@ -281,6 +309,33 @@ mod tests {
         let (c, s) = (0.3f64.cos(), 0.3f64.sin());
         let a = DMatrix::from_row_slice(4, 4, &[c, -s, 0.0, 0.0, s, c, 0.0, 0.0, 0.0, 0.0, c, -s, 0.0, 0.0, s, c]);
         assert!(agree(&a) < 1e-11, "{}", agree(&a));
+    }
+
+    fn bits(form: &Option<ModalForm>) -> Vec<u64> {
+        let Some(f) = form else { return Vec::new() };
+        let complex = |m: &DMatrix<C64>| m.iter().flat_map(|z| [z.re.to_bits(), z.im.to_bits()]).collect::<Vec<_>>();
+        let reals = f.re.iter().chain(&f.im).chain([&f.residual, &f.condition]).map(|x| x.to_bits());
+        reals.chain(complex(&f.columns)).chain(complex(&f.rows)).collect()
+    }
+
+    /// A remembered decomposition is the one of its own map to the bit, for a map seen before and
+    /// for one that differs from it in the last bit of one entry (whose eigenvalues differ).
+    #[test]
+    fn a_remembered_decomposition_is_that_of_the_same_bits() {
+        let (c, s) = (0.7f64.cos() * 0.999, 0.7f64.sin() * 0.999);
+        let p = DMatrix::from_row_slice(3, 3, &[1.0, 0.3, 0.1, -0.2, 1.0, 0.5, 0.1, 0.2, 1.0]);
+        let d = DMatrix::from_row_slice(3, 3, &[c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 0.95]);
+        let a = &p * d * p.clone().try_inverse().unwrap();
+        let mut b = a.clone();
+        b[(1, 2)] = f64::from_bits(b[(1, 2)].to_bits() + 1);
+        let (fresh_a, fresh_b) = (ModalForm::new(&a), ModalForm::new(&b));
+        assert_ne!(bits(&fresh_a), bits(&fresh_b));
+        for _ in 0..2 {
+            assert_eq!(bits(&ModalForm::of(&a)), bits(&fresh_a));
+            assert_eq!(bits(&ModalForm::of(&b)), bits(&fresh_b));
+        }
+        let jordan = DMatrix::from_row_slice(2, 2, &[0.9, 1.0, 0.0, 0.9]);
+        assert!(ModalForm::of(&jordan).is_none() && ModalForm::of(&jordan).is_none());
     }
 
     #[test]
