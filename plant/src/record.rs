@@ -286,9 +286,9 @@ impl Recorder {
         self.realtime = Some(report);
     }
 
-    /// The periods the plant waited for its controller, for `summary.json`.
-    pub fn attach_transport(&mut self, waits: Option<Transport>) {
-        self.transport = waits;
+    /// What the exchange with a controller in another process cost the plant, for `summary.json`.
+    pub fn attach_transport(&mut self, transport: Option<Transport>) {
+        self.transport = transport;
     }
 
     /// Records one period in both files; flushes both, the log first, once [`FLUSH_BYTES`] of
