@@ -77,6 +77,10 @@ pub struct DelassusProblem {
 impl DelassusProblem {
     /// Resizes for `rows` rows without shrinking the allocation.
     pub fn reset(&mut self, rows: usize) {
+        // Persistent contact keeps the rows from step to step: nothing to resize.
+        if rows == self.rows && self.delassus.len() == rows * rows {
+            return;
+        }
         self.rows = rows;
         self.delassus.resize(rows * rows, 0.0);
         for v in

@@ -106,6 +106,17 @@ pub fn axpy_lanes(y: &mut [f64], a: f64, x: &[f64]) {
     }
 }
 
+/// y ← 0 over whole lanes of four (its length a multiple of four). One lane, the rig's case, is
+/// one store: a `fill` of a length the compiler does not know is a call to `memset`, ten of
+/// them a step.
+#[inline]
+pub fn zero_lanes(y: &mut [f64]) {
+    match y.as_chunks_mut::<4>().0 {
+        [y] => *y = [0.0; 4],
+        y => y.fill([0.0; 4]),
+    }
+}
+
 /// [`dot`] of two vectors over whole lanes of four (both lengths a multiple of four).
 #[inline]
 pub fn dot_lanes(a: &[f64], b: &[f64]) -> f64 {
@@ -227,6 +238,8 @@ mod tests {
             axpy_lanes(&mut y, s, b);
             let scalar: Vec<f64> = a.iter().zip(b).map(|(y, x)| y + s * x).collect();
             prop_assert_eq!(bits(&y), bits(&scalar));
+            zero_lanes(&mut y);
+            prop_assert_eq!(bits(&y), vec![0; 4 * lanes]);
         }
 
         #[test]

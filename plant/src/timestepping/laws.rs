@@ -4,7 +4,7 @@
 //! their position in `MoreauJean::live` and padded with zeros to whole lanes of four
 //! ([`LiveSpace`]), so that S⁻¹ w, G = Wᵀ S⁻¹ W and b are lane-wide products.
 
-use super::kernels::{axpy_lanes, dot_lanes};
+use super::kernels::{axpy_lanes, dot_lanes, zero_lanes};
 use super::{LinkImpulse, MoreauJean, StepError};
 use crate::contact::{ActiveLaw, LinkInput};
 
@@ -105,8 +105,8 @@ impl MoreauJean {
         }
         for (r, row) in self.rows.iter().enumerate() {
             let slot = space.slot(r);
-            space.rows[slot.clone()].fill(0.0);
-            space.s_inv_w[slot.clone()].fill(0.0);
+            zero_lanes(&mut space.rows[slot.clone()]);
+            zero_lanes(&mut space.s_inv_w[slot.clone()]);
             for (d, c) in row.entries() {
                 let at = self.live_at[d];
                 space.rows[slot.start + at] += c;
@@ -191,7 +191,7 @@ impl MoreauJean {
                 let w = link.constraint(&input).rows[0];
                 // M⁻¹ w on the live DOFs.
                 let space = &mut self.space;
-                space.m_inv_w.fill(0.0);
+                zero_lanes(&mut space.m_inv_w);
                 for (d, coeff) in w.entries() {
                     let column = LiveSpace::column(&space.mass_inv, space.width, self.live_at[d]);
                     axpy_lanes(&mut space.m_inv_w, coeff, column);
@@ -229,7 +229,7 @@ impl MoreauJean {
             }
             return;
         }
-        space.impulse.fill(0.0);
+        zero_lanes(&mut space.impulse);
         for r in 0..self.rows.len() {
             let lambda = self.problem.impulse[r];
             if lambda != 0.0 {
