@@ -30,24 +30,34 @@ fn strs(v: &[String]) -> Vec<&str> {
     v.iter().map(String::as_str).collect()
 }
 
-#[test]
-fn two_processes_give_bit_identical_files_to_one_process_in_every_wait_mode() {
-    let dir = temp_dir("identical");
+/// The short active run in process into `dir/in-process`, the reference of the two-process runs.
+fn in_process_reference(dir: &Path) -> PathBuf {
     let reference = dir.join("in-process");
     let mut args = active(&reference, &SHORT);
     args.push("--in-process".into());
     assert!(run(&strs(&args)).status.success());
+    reference
+}
+
+/// `out` holds the same `sync.log` and `timeseries.csv` as `reference`, byte for byte.
+fn same_records(out: &Path, reference: &Path, what: &str) {
+    for file in ["sync.log", "timeseries.csv"] {
+        assert!(
+            std::fs::read(out.join(file)).unwrap() == std::fs::read(reference.join(file)).unwrap(),
+            "{what}: {file} differs"
+        );
+    }
+}
+
+#[test]
+fn two_processes_give_bit_identical_files_to_one_process_in_every_wait_mode() {
+    let dir = temp_dir("identical");
+    let reference = in_process_reference(&dir);
     for wait in ["spin", "block", "hybrid"] {
         let out = dir.join(wait);
         let o = run(&strs(&active(&out, &[&SHORT[..], &["--wait", wait]].concat())));
         assert!(o.status.success(), "{wait}: {}", stderr(&o));
-        for file in ["sync.log", "timeseries.csv"] {
-            assert_eq!(
-                std::fs::read(out.join(file)).unwrap(),
-                std::fs::read(reference.join(file)).unwrap(),
-                "{wait}: {file} differs"
-            );
-        }
+        same_records(&out, &reference, wait);
         let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
         assert!(summary.contains("\"transport\": \"two-process rubsim-"), "{summary}");
     }
@@ -63,10 +73,7 @@ fn summary(dir: &Path) -> serde_json::Value {
 #[test]
 fn the_periods_a_slow_controller_sets_the_pace_in_are_counted() {
     let dir = temp_dir("pace");
-    let reference = dir.join("in-process");
-    let mut args = active(&reference, &SHORT);
-    args.push("--in-process".into());
-    assert!(run(&strs(&args)).status.success());
+    let reference = in_process_reference(&dir);
     assert!(summary(&reference)["performance"].get("transport").is_none());
     let slow = controller_with(&dir, "--fault-slow-every 500 --fault-slow-by 0.010");
     let out = dir.join("slow");
@@ -85,9 +92,7 @@ fn the_periods_a_slow_controller_sets_the_pace_in_are_counted() {
         stdout.contains(&format!("pace: the plant waited for the controller in {periods} of 6000 periods")),
         "{stdout}"
     );
-    for file in ["sync.log", "timeseries.csv"] {
-        assert_eq!(std::fs::read(out.join(file)).unwrap(), std::fs::read(reference.join(file)).unwrap(), "{file}");
-    }
+    same_records(&out, &reference, "slow controller");
 }
 
 #[test]

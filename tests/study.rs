@@ -168,18 +168,9 @@ fn a_two_by_two_study_gives_its_table() {
     for p in [0, 5] {
         let point = out.join(format!("points/{p:04}"));
         let alone = dir.join(format!("alone-{p}"));
-        let run = Command::new(env!("CARGO_BIN_EXE_rubsim"))
-            .args([
-                "run",
-                point.join("scenario.toml").to_str().unwrap(),
-                "--in-process",
-                "--out",
-                alone.to_str().unwrap(),
-            ])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
+        let scenario = point.join("scenario.toml");
+        let run =
+            support::spawn(&["run", scenario.to_str().unwrap(), "--in-process", "--out", alone.to_str().unwrap()]);
         ok(&watchdog(run, Duration::from_secs(60)));
         for file in ["timeseries.csv", "sync.log"] {
             assert!(
