@@ -2,7 +2,8 @@
 //! (free flight, passive rub, active rub with the controller library; reduced and full model),
 //! the lock-step round trip of one period (iceoryx2 in its three waits against a Unix-socket pair
 //! and a pipe pair carrying the same frames), co-simulation over in-process wall time, and the
-//! cost per step over the number of shaft elements.
+//! cost per step over the number of shaft elements (with the reference's modal damping, and
+//! banded with Rayleigh damping).
 //! `cargo bench -p rubsim-orchestrator --bench performance`
 
 use std::io::{Read, Write};
@@ -267,6 +268,38 @@ fn scaling_table() {
     }
 }
 
+/// The full FE model with Rayleigh damping over shaft elements: modal blocks where the default
+/// keeps them, the banded step everywhere.
+fn banded_table() {
+    println!("\n## The full FE model with Rayleigh damping, passive rub per fine step (best of 3)\n");
+    println!("| elements | DOF | half-bandwidth | modal ns | banded ns | default |");
+    println!("|---|---|---|---|---|---|");
+    for elements in [8, 16, 32, 64, 128, 256] {
+        let e = format!("shaft.elements={elements}");
+        let base = ["unbalance.t_on=0.0", "timing.t_end=30", e.as_str()];
+        let rig = |map: &str| {
+            let mut o = base.to_vec();
+            o.extend(RAYLEIGH);
+            o.push(map);
+            scenario("passive-500rpm.toml", &o)
+        };
+        let (modal, banded) = (rig("solver.free_flight=\"modal\""), rig("solver.free_flight=\"banded\""));
+        let default = Rig::from_scenario(&modal).expect("rig");
+        let choice = if !default.integrator().modal_blocks().is_empty() { "modal" } else { "banded" };
+        let half = Rig::from_scenario(&banded).expect("rig").integrator().banded().map_or(0, |b| b.1);
+        let periods = if elements >= 128 { 100 } else { 200 };
+        let modal_ns =
+            if choice == "modal" { format!("{:.0}", per_step(&modal, periods, periods).0) } else { "—".into() };
+        let (banded_ns, dofs) = per_step(&banded, periods, periods);
+        println!("| {elements} | {dofs} | {half} | {modal_ns} | {banded_ns:.0} | {choice} |");
+    }
+}
+
+/// Rayleigh damping of 1 % at the reference rotor's first mode (11.5 Hz) and at 600 Hz:
+/// α = 2ζ ω₁ω₂/(ω₁ + ω₂) [1/s], β = 2ζ/(ω₁ + ω₂) [s], on the full FE model.
+const RAYLEIGH: [&str; 4] =
+    ["reduction.kind=\"full\"", "damping.kind=\"rayleigh\"", "damping.alpha=1.417", "damping.beta=5.2e-6"];
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     if let Some(i) = args.iter().position(|a| a == "--peer") {
@@ -287,5 +320,8 @@ fn main() {
     }
     if want("scaling") {
         scaling_table();
+    }
+    if want("banded") {
+        banded_table();
     }
 }

@@ -2,36 +2,12 @@
 //! in modal coordinates"): the same discretisation evaluated two ways, so the trajectories may
 //! differ by rounding only.
 
-use rubsim_plant::rig::Rig;
-use rubsim_plant::run::run_passive;
-use rubsim_plant::scenario::Scenario;
+mod trajectories;
 
-fn rig(overrides: &[&str], free_flight: &str) -> Rig {
-    let mut o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
-    o.push(format!("solver.free_flight=\"{free_flight}\""));
-    Rig::from_scenario(&Scenario::from_toml("", "test", &o).unwrap()).unwrap()
-}
-
-/// (rotor x, rotor y, largest deflection, contact force) of every period.
-fn trajectory(rig: &mut Rig, periods: u64) -> Vec<[f64; 4]> {
-    let mut out = Vec::new();
-    run_passive(rig, periods, |s| {
-        out.push([s.frame.rotor_x, s.frame.rotor_y, s.shaft_deflection, s.contact_force]);
-        Ok(())
-    })
-    .unwrap();
-    out
-}
-
-/// Largest difference of each column over its largest magnitude.
-fn relative_difference(a: &[[f64; 4]], b: &[[f64; 4]]) -> [f64; 4] {
-    let mut out = [0.0; 4];
-    for (c, o) in out.iter_mut().enumerate() {
-        let scale = a.iter().map(|r| r[c].abs()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
-        *o = a.iter().zip(b).map(|(x, y)| (x[c] - y[c]).abs()).fold(0.0, f64::max) / scale;
-    }
-    out
-}
+use trajectories::{
+    follows_the_dense_map_through_the_onset_of_rubbing, is_deterministic_to_the_bit, relative_difference, rig,
+    trajectory,
+};
 
 #[test]
 fn the_modal_map_follows_the_dense_one_to_rounding_in_free_flight() {
@@ -58,14 +34,7 @@ fn the_modal_map_follows_the_dense_one_to_rounding_in_free_flight() {
 #[test]
 fn the_modal_map_follows_the_dense_one_through_the_onset_of_rubbing() {
     // The passive backward whirl's first contacts after the sudden unbalance.
-    let o = ["unbalance.t_on=0.0"];
-    let (mut dense, mut modal) = (rig(&o, "dense"), rig(&o, "modal"));
-    let (a, b) = (trajectory(&mut dense, 3000), trajectory(&mut modal, 3000));
-    assert!(a.iter().any(|r| r[3] > 100.0), "the rotor rubs");
-    let d = relative_difference(&a, &b);
-    assert!(d.iter().all(|&x| x < 1e-7), "{d:?}");
-    let peak = |t: &[[f64; 4]]| t.iter().map(|r| r[3]).fold(0.0, f64::max);
-    assert!((peak(&a) - peak(&b)).abs() <= 1e-9 * peak(&a), "{} vs {}", peak(&a), peak(&b));
+    follows_the_dense_map_through_the_onset_of_rubbing(&["unbalance.t_on=0.0"], "modal");
 }
 
 #[test]
@@ -76,8 +45,5 @@ fn a_speed_profile_keeps_the_dense_map() {
 
 #[test]
 fn the_modal_map_is_deterministic_to_the_bit() {
-    let o = ["unbalance.t_on=0.0"];
-    let bits = |t: Vec<[f64; 4]>| t.iter().flat_map(|r| r.map(f64::to_bits)).collect::<Vec<u64>>();
-    let first = bits(trajectory(&mut rig(&o, "modal"), 1500));
-    assert_eq!(first, bits(trajectory(&mut rig(&o, "modal"), 1500)));
+    is_deterministic_to_the_bit(&["unbalance.t_on=0.0"], "modal");
 }

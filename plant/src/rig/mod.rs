@@ -425,7 +425,7 @@ impl Rig {
     /// root of the largest u² + v² (the root is monotonic, so that is the largest root; millimetres
     /// squared cannot overflow, so no `hypot` is needed).
     pub fn largest_deflection(&mut self) -> f64 {
-        self.integrator.positions_through(&mut self.node_translations, &mut self.translations);
+        self.integrator.positions_through(&self.node_translations, &mut self.translations);
         self.translations.chunks_exact(2).map(|p| p[0] * p[0] + p[1] * p[1]).fold(0.0, f64::max).sqrt()
     }
 }

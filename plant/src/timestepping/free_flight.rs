@@ -17,12 +17,21 @@ pub enum FreeFlight {
     /// Each block of [`MODAL_MIN_DOFS`] to [`MODAL_MAX_DOFS`] coupled DOFs in its modal
     /// coordinates when the spin is constant: O(n) per step. A block whose map does not
     /// diagonalise cleanly ([`ModalForm::new`]) keeps the dense map, as does every block under a
-    /// speed profile.
+    /// speed profile. The DOFs left, if there are at least [`BANDED_MIN_DOFS`] of them and their
+    /// matrices are banded (half-bandwidth at most a quarter of their number), are stepped as
+    /// [`FreeFlight::Banded`] does.
     #[default]
     Modal,
+    /// Every DOF in physical coordinates by banded matrices: a banded LU of S per spin speed,
+    /// O(n b) per step for half-bandwidth b (a full FE shaft with Rayleigh damping).
+    Banded,
     /// The dense n × 2n map in physical coordinates: O(n²) per step, the reference.
     Dense,
 }
+
+/// Fewer dense DOFs than this keep the dense map under [`FreeFlight::Modal`]: their product is
+/// a few hundred multiply–adds, no more than the banded step's.
+pub const BANDED_MIN_DOFS: usize = 16;
 
 /// Blocks smaller than this keep the dense map: it costs no more than their modal coordinates.
 pub const MODAL_MIN_DOFS: usize = 5;

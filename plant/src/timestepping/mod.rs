@@ -13,6 +13,7 @@ use crate::contact::{ActiveLaw, DelassusProblem, Link, SparseRow};
 use crate::linalg::{axpy, gemv_acc};
 use crate::spin::SpinSchedule;
 
+mod banded;
 mod free_flight;
 mod kernels;
 mod laws;
@@ -21,22 +22,22 @@ mod operators;
 mod parameters;
 mod system;
 
+use banded::BandedStep;
 use free_flight::ModalBlock;
-pub use free_flight::{FreeFlight, MODAL_MAX_DOFS, MODAL_MIN_DOFS};
+pub use free_flight::{FreeFlight, BANDED_MIN_DOFS, MODAL_MAX_DOFS, MODAL_MIN_DOFS};
 use laws::LiveSpace;
-use operators::{build_operators, modal_blocks, Operators};
+use operators::{banded_step, build_operators, modal_blocks, Operators};
 pub use parameters::{Statistics, StepError, TimeSteppingParameters};
 pub use system::{Excitation, LinearSystem, SmoothForces, Unbalance};
 
 /// A linear map of the positions, composed with the modal blocks ([`MoreauJean::position_map`]).
 #[derive(Debug, Clone)]
 pub struct PositionMap {
-    /// C over the dense DOFs (all DOFs without modal blocks).
-    dense: DMatrix<f64>,
+    /// Per row of C, its nonzero entries (DOF, C_ij) on the dense DOFs, ascending: a node
+    /// translation of a full FE model reads one DOF, not all n.
+    dense: Vec<Vec<(usize, f64)>>,
     /// Per modal block, C composed with its reconstruction.
     modal: Vec<DMatrix<f64>>,
-    /// Scratch: q of the dense DOFs.
-    q: Vec<f64>,
 }
 
 /// Per-link results of the last step.
@@ -66,8 +67,11 @@ pub struct MoreauJean {
     modal: Vec<ModalBlock>,
     /// DOFs outside modal blocks, ascending.
     dense: Vec<usize>,
-    /// The free-flight map of the dense DOFs alone (p × 2p), when there are modal blocks.
+    /// The free-flight map of the dense DOFs alone (p × 2p), when there are modal blocks and
+    /// the dense DOFs are not banded.
     dense_map: Option<DMatrix<f64>>,
+    /// The banded free flight of the dense DOFs, in `dense` order, when they are banded.
+    banded: Option<BandedStep>,
     /// Δt S⁻¹ b of each excitation column on the dense DOFs, in `dense` order.
     dense_input: Vec<Vec<f64>>,
     /// Dense DOFs and the read DOFs of the modal blocks, ascending: the entries a step updates.
@@ -143,7 +147,8 @@ impl MoreauJean {
         let mut live_at = vec![usize::MAX; n];
         live.iter().enumerate().for_each(|(at, &d)| live_at[d] = at);
         let space = LiveSpace::new(live.len(), 2 * links.len());
-        let dense_map = (!modal.is_empty()).then(|| {
+        let banded = banded_step(&system, &dense, params.free_flight, params.dt, omega);
+        let dense_map = (!modal.is_empty() && banded.is_none()).then(|| {
             let p = dense.len();
             DMatrix::from_fn(p, 2 * p, |i, j| ops.free_map[(dense[i], if j < p { dense[j] } else { n + dense[j - p] })])
         });
@@ -164,6 +169,7 @@ impl MoreauJean {
             modal,
             dense,
             dense_map,
+            banded,
             dense_input,
             live,
             live_at,
@@ -228,6 +234,11 @@ impl MoreauJean {
         self.modal.iter().map(|b| (b.dofs.len(), b.modes(), b.residual, b.condition)).collect()
     }
 
+    /// The DOFs stepped by banded matrices and their half-bandwidth, if any are.
+    pub fn banded(&self) -> Option<(usize, usize)> {
+        self.banded.as_ref().map(|b| (b.dofs(), b.half_bandwidth()))
+    }
+
     /// Current time t_n = t0 + n·Δt [s] (never accumulated).
     pub fn time(&self) -> f64 {
         self.t0 + self.step as f64 * self.params.dt
@@ -265,27 +276,19 @@ impl MoreauJean {
     /// A linear map y = C q of the positions (C over all plant DOFs), composed once with the
     /// modal blocks' reconstruction; evaluate it with [`Self::positions_through`].
     pub fn position_map(&self, c: &DMatrix<f64>) -> PositionMap {
-        if self.modal.is_empty() {
-            return PositionMap { dense: c.clone(), modal: Vec::new(), q: Vec::new() };
-        }
-        PositionMap {
-            dense: DMatrix::from_fn(c.nrows(), self.dense.len(), |i, j| c[(i, self.dense[j])]),
-            modal: self.modal.iter().map(|b| b.compose(c)).collect(),
-            q: vec![0.0; self.dense.len()],
-        }
+        let dense = (0..c.nrows())
+            .map(|i| self.dense.iter().map(|&d| (d, c[(i, d)])).filter(|&(_, cij)| cij != 0.0).collect())
+            .collect();
+        PositionMap { dense, modal: self.modal.iter().map(|b| b.compose(c)).collect() }
     }
 
     /// y = C q at the current state for a map from [`Self::position_map`] of this integrator.
-    pub fn positions_through(&self, map: &mut PositionMap, y: &mut [f64]) {
-        y.fill(0.0);
-        if self.modal.is_empty() {
-            gemv_acc(y, &map.dense, &self.q);
-            return;
+    /// Each yᵢ is summed over ascending DOFs without C's zeros, which add nothing: the bits of
+    /// the dense product.
+    pub fn positions_through(&self, map: &PositionMap, y: &mut [f64]) {
+        for (yi, row) in y.iter_mut().zip(&map.dense) {
+            *yi = row.iter().fold(0.0, |s, &(d, cij)| s + cij * self.q[d]);
         }
-        for (qj, &d) in map.q.iter_mut().zip(&self.dense) {
-            *qj = self.q[d];
-        }
-        gemv_acc(y, &map.dense, &map.q);
         for (b, rows) in self.modal.iter().zip(&map.modal) {
             b.apply(rows, y);
         }
@@ -348,8 +351,14 @@ impl MoreauJean {
         let t_m = t_n + 0.5 * dt;
         let omega = self.spin.omega(t_m);
         if (omega - self.ops.omega).abs() > self.params.spin_tolerance {
-            // Modal blocks exist under a constant spin only, so only the dense map is rebuilt.
+            // Modal blocks exist under a constant spin only, so only the dense operators and the
+            // banded step are rebuilt.
             self.ops = build_operators(&self.system, &self.excitations, dt, omega)?;
+            if let Some(b) = &self.banded {
+                let half = b.half_bandwidth();
+                let rebuilt = BandedStep::new(&self.system, &self.dense, half, dt, omega);
+                self.banded = Some(rebuilt.ok_or(StepError::SingularIteration { omega })?);
+            }
             self.live_operators();
         }
         self.full.take();
@@ -420,16 +429,27 @@ impl MoreauJean {
         }
     }
 
-    /// u_free = u_n + P [q_M; u_n] + Σ a_k Δt S⁻¹ b_k on the dense DOFs; Λ w + Σ a_k e_k on
-    /// the modal blocks.
+    /// u_free = u_n + P [q_M; u_n] + Σ a_k Δt S⁻¹ b_k on the dense DOFs (P [q_M; u_n] by the
+    /// banded step where there is one); Λ w + Σ a_k e_k on the modal blocks.
     fn free_flight(&mut self) {
-        match &self.dense_map {
-            None => {
+        let (n, p) = (self.q.len(), self.dense.len());
+        match (&mut self.banded, &self.dense_map) {
+            (Some(banded), _) => {
+                for (j, &d) in self.dense.iter().enumerate() {
+                    self.dense_qu[j] = self.qu[d];
+                    self.dense_qu[p + j] = self.qu[n + d];
+                }
+                let (q_m, u) = self.dense_qu.split_at(p);
+                banded.increment(q_m, u, &mut self.dense_u_free);
+                for (j, &d) in self.dense.iter().enumerate() {
+                    self.u_free[d] = self.u[d] + self.dense_u_free[j];
+                }
+            }
+            (None, None) => {
                 self.u_free.copy_from_slice(&self.u);
                 gemv_acc(&mut self.u_free, &self.ops.free_map, &self.qu);
             }
-            Some(map) => {
-                let (n, p) = (self.q.len(), self.dense.len());
+            (None, Some(map)) => {
                 for (j, &d) in self.dense.iter().enumerate() {
                     self.dense_qu[j] = self.qu[d];
                     self.dense_qu[p + j] = self.qu[n + d];
@@ -442,7 +462,7 @@ impl MoreauJean {
             }
         }
         for &(k, amplitude) in &self.inputs {
-            if self.dense_map.is_none() {
+            if self.modal.is_empty() {
                 axpy(&mut self.u_free, amplitude, self.ops.input_response[k].as_slice());
             } else {
                 for (j, &d) in self.dense.iter().enumerate() {
@@ -459,7 +479,7 @@ impl MoreauJean {
     fn impulse(&mut self, d: usize, p: f64) {
         let n = self.q.len();
         let column = &self.ops.s_inv.as_slice()[d * n..(d + 1) * n];
-        if self.dense_map.is_none() {
+        if self.modal.is_empty() {
             axpy(&mut self.u_free, p, column);
             return;
         }

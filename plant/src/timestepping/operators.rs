@@ -1,10 +1,11 @@
 //! The operators of one spin speed: S⁻¹, the dense free-flight map and the excitation
-//! responses, and the modal blocks built from them (docs/numerics.md).
+//! responses, the modal blocks built from them, and the banded step (docs/numerics.md).
 
 use nalgebra::{DMatrix, DVector};
 
+use super::banded::{half_bandwidth, BandedStep};
 use super::free_flight::{coupled_blocks, BlockOperators, ModalBlock};
-use super::{Excitation, LinearSystem, StepError, MODAL_MAX_DOFS, MODAL_MIN_DOFS};
+use super::{Excitation, FreeFlight, LinearSystem, StepError, BANDED_MIN_DOFS, MODAL_MAX_DOFS, MODAL_MIN_DOFS};
 
 /// Operators that depend on Ω and Δt, rebuilt when the spin changes.
 #[derive(Debug, Clone)]
@@ -72,4 +73,27 @@ pub(super) fn modal_blocks(
             })
         })
         .collect()
+}
+
+/// The banded step of the DOFs outside modal blocks (`dense`, ascending) when `free_flight`
+/// asks for it: always under [`FreeFlight::Banded`], under [`FreeFlight::Modal`] when there are
+/// at least [`BANDED_MIN_DOFS`] of them and their half-bandwidth is at most a quarter of their
+/// number (then the band costs less than half the dense product). `None` also if a pivot of S
+/// vanishes without pivoting; the dense map then serves.
+pub(super) fn banded_step(
+    system: &LinearSystem,
+    dense: &[usize],
+    free_flight: FreeFlight,
+    dt: f64,
+    omega: f64,
+) -> Option<BandedStep> {
+    if dense.is_empty() || free_flight == FreeFlight::Dense {
+        return None;
+    }
+    let half = half_bandwidth(&[&system.mass, &system.damping, &system.gyroscopic, &system.stiffness], dense);
+    let banded = dense.len() >= BANDED_MIN_DOFS && 4 * half <= dense.len();
+    if free_flight == FreeFlight::Modal && !banded {
+        return None;
+    }
+    BandedStep::new(system, dense, half, dt, omega)
 }
