@@ -165,8 +165,7 @@ impl BandedStep {
 
     /// `increment` = S⁻¹ (−Δt K q_M − Δt (C + ΩG) u_n) over the DOFs (local order). Each row of
     /// the product is summed over ascending columns, K's term before C's, all rows of a
-    /// diagonal in one pass; each solve adds the term of the unknown found last at the end of
-    /// its sum, so that consecutive rows overlap.
+    /// diagonal in one pass.
     pub(super) fn increment(&mut self, q_m: &[f64], u: &[f64], increment: &mut [f64]) {
         let (n, b) = (self.product.len(), self.half);
         self.padded_q[b..b + n].copy_from_slice(q_m);
@@ -180,11 +179,24 @@ impl BandedStep {
                 *s = *s + kij * qj + cij * vj;
             }
         }
-        // L y = −product (unit lower), then U x = y.
-        for (i, &p) in product.iter().enumerate() {
+        product.iter_mut().for_each(|p| *p = -*p);
+        self.solve_product(increment);
+    }
+
+    /// x = S⁻¹ r over the DOFs (local order).
+    pub(super) fn solve(&mut self, r: &[f64], x: &mut [f64]) {
+        self.product.copy_from_slice(r);
+        self.solve_product(x);
+    }
+
+    /// x = S⁻¹ `product`: L y = product (unit lower), then U x = y. Each row adds the term of the
+    /// unknown found last at the end of its sum, so that consecutive rows overlap.
+    fn solve_product(&mut self, x: &mut [f64]) {
+        let (n, b) = (self.product.len(), self.half);
+        for (i, &p) in self.product.iter().enumerate() {
             let row = &self.lower[i * b..(i + 1) * b];
             let known = &self.forward[i..i + b];
-            self.forward[b + i] = row.iter().zip(known).fold(-p, |s, (lij, yj)| s - lij * yj);
+            self.forward[b + i] = row.iter().zip(known).fold(p, |s, (lij, yj)| s - lij * yj);
         }
         for i in (0..n).rev() {
             let row = &self.upper[i * b..(i + 1) * b];
@@ -192,7 +204,7 @@ impl BandedStep {
             let s = row.iter().zip(known).rev().fold(self.forward[b + i], |s, (uij, xj)| s - uij * xj);
             self.backward[i] = s * self.pivots[i];
         }
-        increment.copy_from_slice(&self.backward[..n]);
+        x.copy_from_slice(&self.backward[..n]);
     }
 }
 
@@ -244,9 +256,17 @@ mod tests {
         let big_s = &s.mass + &d * (0.5 * dt) + &s.stiffness * (0.25 * dt * dt);
         let (qv, uv) = (nalgebra::DVector::from_vec(q), nalgebra::DVector::from_vec(u));
         let r = -(&s.stiffness * &qv + &d * &uv) * dt;
-        let dense = big_s.lu().solve(&r).unwrap();
+        let lu = big_s.lu();
+        let dense = lu.solve(&r).unwrap();
         let scale = dense.amax();
         assert!(x.iter().zip(dense.iter()).all(|(a, b)| (a - b).abs() <= 1e-13 * scale), "{x:?} vs {dense}");
+        // A unit load on the middle DOF: a column of S⁻¹.
+        let mut e = vec![0.0; n];
+        e[n / 2] = 1.0;
+        banded.solve(&e, &mut x);
+        let column = lu.solve(&nalgebra::DVector::from_vec(e)).unwrap();
+        let scale = column.amax();
+        assert!(x.iter().zip(column.iter()).all(|(a, b)| (a - b).abs() <= 1e-13 * scale), "{x:?} vs {column}");
     }
 
     #[test]

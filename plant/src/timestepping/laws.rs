@@ -58,14 +58,16 @@ impl LiveSpace {
 }
 
 impl MoreauJean {
-    /// S⁻¹ and M⁻¹ on the live DOFs, column by column, from the operators.
+    /// S⁻¹ and M⁻¹ on the live DOFs from the operators, in the columns of the read DOFs: the
+    /// only ones the laws and the projection take (their rows' entries are links' DOFs).
     pub(super) fn live_operators(&mut self) {
         let (n, w) = (self.q.len(), self.space.width);
-        let (s_inv, m_inv) = (self.ops.s_inv.as_slice(), self.mass_inv.as_slice());
-        for (j, &dj) in self.live.iter().enumerate() {
+        for &dj in &self.read {
+            let j = self.live_at[dj];
+            let (s_inv, m_inv) = (self.ops.s_inv.column(dj), &self.mass_inv.as_slice()[dj * n..(dj + 1) * n]);
             for (i, &di) in self.live.iter().enumerate() {
-                self.space.s_inv[j * w + i] = s_inv[dj * n + di];
-                self.space.mass_inv[j * w + i] = m_inv[dj * n + di];
+                self.space.s_inv[j * w + i] = s_inv[di];
+                self.space.mass_inv[j * w + i] = m_inv[di];
             }
         }
     }

@@ -26,7 +26,7 @@ use banded::BandedStep;
 use free_flight::ModalBlock;
 pub use free_flight::{FreeFlight, BANDED_MIN_DOFS, MODAL_MAX_DOFS, MODAL_MIN_DOFS};
 use laws::LiveSpace;
-use operators::{banded_step, build_operators, modal_blocks, Operators};
+use operators::{banded_operators, banded_step, build_operators, modal_blocks, modal_candidates, Operators};
 pub use parameters::{Statistics, StepError, TimeSteppingParameters};
 pub use system::{Excitation, LinearSystem, SmoothForces, Unbalance};
 
@@ -59,6 +59,8 @@ pub struct MoreauJean {
     spin: SpinSchedule,
     ops: Operators,
     mass_inv: DMatrix<f64>,
+    /// The DOFs links and forces read, ascending: where the laws and forces take S⁻¹ and M⁻¹.
+    read: Vec<usize>,
     /// Physical q and u: every entry of a dense DOF, the read DOFs of a modal block (the
     /// others are NaN, their state is the block's).
     q: Vec<f64>,
@@ -132,26 +134,40 @@ impl MoreauJean {
     ) -> Result<Self, StepError> {
         let n = system.dofs();
         let mass_inv = system.mass.clone().cholesky().ok_or(StepError::MassNotDefinite)?.inverse();
-        let omega = spin.omega(0.5 * params.dt);
-        let ops = build_operators(&system, &excitations, params.dt, omega)?;
+        let (dt, omega) = (params.dt, spin.omega(0.5 * params.dt));
         let mut read: Vec<usize> = links.iter().flat_map(|l| l.dofs()).chain(force_dofs.iter().copied()).collect();
         read.sort_unstable();
         read.dedup();
-        let modal = match (params.free_flight, &spin) {
-            (FreeFlight::Modal, SpinSchedule::Constant(_)) => modal_blocks(&system, &ops, &mass_inv, params.dt, &read),
+        let candidates = match (params.free_flight, &spin) {
+            (FreeFlight::Modal, SpinSchedule::Constant(_)) => modal_candidates(&system),
             _ => Vec::new(),
         };
+        // The dense operators when a block may be modal: its decomposition starts from them.
+        let dense_ops =
+            if candidates.is_empty() { None } else { Some(build_operators(&system, &excitations, dt, omega)?) };
+        let modal = dense_ops.as_ref().map_or(Vec::new(), |ops| modal_blocks(&candidates, ops, &mass_inv, dt, &read));
         let in_modal = |d: usize| modal.iter().any(|b| b.dofs.binary_search(&d).is_ok());
         let dense: Vec<usize> = (0..n).filter(|&d| !in_modal(d)).collect();
         let live: Vec<usize> = (0..n).filter(|&d| !in_modal(d) || read.binary_search(&d).is_ok()).collect();
         let mut live_at = vec![usize::MAX; n];
         live.iter().enumerate().for_each(|(at, &d)| live_at[d] = at);
         let space = LiveSpace::new(live.len(), 2 * links.len());
-        let banded = banded_step(&system, &dense, params.free_flight, params.dt, omega);
-        let dense_map = (!modal.is_empty() && banded.is_none()).then(|| {
-            let p = dense.len();
-            DMatrix::from_fn(p, 2 * p, |i, j| ops.free_map[(dense[i], if j < p { dense[j] } else { n + dense[j - p] })])
-        });
+        let mut banded = banded_step(&system, &dense, params.free_flight, dt, omega);
+        // Without modal blocks a banded step covers every DOF and needs S⁻¹ at the read DOFs only.
+        let ops = match (dense_ops, &mut banded) {
+            (Some(ops), _) => ops,
+            (None, Some(b)) => banded_operators(b, &excitations, dt, omega, &read),
+            (None, None) => build_operators(&system, &excitations, dt, omega)?,
+        };
+        let dense_map = match (&ops.free_map, modal.is_empty(), &banded) {
+            (Some(map), false, None) => {
+                let p = dense.len();
+                Some(DMatrix::from_fn(p, 2 * p, |i, j| {
+                    map[(dense[i], if j < p { dense[j] } else { n + dense[j - p] })]
+                }))
+            }
+            _ => None,
+        };
         let dense_input = ops.input_response.iter().map(|r| dense.iter().map(|&d| r[d]).collect()).collect();
         let max_rows = 2 * links.len();
         let ops_columns = ops.input_response.len();
@@ -164,6 +180,7 @@ impl MoreauJean {
             spin,
             ops,
             mass_inv,
+            read,
             q: vec![0.0; n],
             u: vec![0.0; n],
             modal,
@@ -353,12 +370,14 @@ impl MoreauJean {
         if (omega - self.ops.omega).abs() > self.params.spin_tolerance {
             // Modal blocks exist under a constant spin only, so only the dense operators and the
             // banded step are rebuilt.
-            self.ops = build_operators(&self.system, &self.excitations, dt, omega)?;
-            if let Some(b) = &self.banded {
-                let half = b.half_bandwidth();
-                let rebuilt = BandedStep::new(&self.system, &self.dense, half, dt, omega);
-                self.banded = Some(rebuilt.ok_or(StepError::SingularIteration { omega })?);
-            }
+            self.ops = match &self.banded {
+                Some(b) => {
+                    let rebuilt = BandedStep::new(&self.system, &self.dense, b.half_bandwidth(), dt, omega);
+                    let b = self.banded.insert(rebuilt.ok_or(StepError::SingularIteration { omega })?);
+                    banded_operators(b, &self.excitations, dt, omega, &self.read)
+                }
+                None => build_operators(&self.system, &self.excitations, dt, omega)?,
+            };
             self.live_operators();
         }
         self.full.take();
@@ -447,7 +466,8 @@ impl MoreauJean {
             }
             (None, None) => {
                 self.u_free.copy_from_slice(&self.u);
-                gemv_acc(&mut self.u_free, &self.ops.free_map, &self.qu);
+                let map = self.ops.free_map.as_ref().expect("the dense operators without a banded step");
+                gemv_acc(&mut self.u_free, map, &self.qu);
             }
             (None, Some(map)) => {
                 for (j, &d) in self.dense.iter().enumerate() {
@@ -477,8 +497,7 @@ impl MoreauJean {
 
     /// Adds S⁻¹ e_d p for a generalised impulse p [N s] on DOF d before the laws are solved.
     fn impulse(&mut self, d: usize, p: f64) {
-        let n = self.q.len();
-        let column = &self.ops.s_inv.as_slice()[d * n..(d + 1) * n];
+        let column = self.ops.s_inv.column(d);
         if self.modal.is_empty() {
             axpy(&mut self.u_free, p, column);
             return;

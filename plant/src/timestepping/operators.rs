@@ -7,19 +7,55 @@ use super::banded::{half_bandwidth, BandedStep};
 use super::free_flight::{coupled_blocks, BlockOperators, ModalBlock};
 use super::{Excitation, FreeFlight, LinearSystem, StepError, BANDED_MIN_DOFS, MODAL_MAX_DOFS, MODAL_MIN_DOFS};
 
+/// S⁻¹ by columns: every column (the dense operators), or only those at the DOFs links and
+/// forces read (the banded operators), which is all the laws and the forces take of it.
+#[derive(Debug, Clone)]
+pub(super) enum Inverse {
+    /// S⁻¹ (n × n).
+    Dense(DMatrix<f64>),
+    /// (DOF, S⁻¹ e_DOF over all n DOFs), ascending in DOF.
+    Columns(Vec<(usize, Vec<f64>)>),
+}
+
+impl Inverse {
+    /// S⁻¹ e_d over all DOFs; `d` must be a DOF a link or a force reads unless S⁻¹ is dense.
+    pub(super) fn column(&self, d: usize) -> &[f64] {
+        match self {
+            Inverse::Dense(m) => {
+                let n = m.nrows();
+                &m.as_slice()[d * n..(d + 1) * n]
+            }
+            Inverse::Columns(columns) => {
+                let at = columns.binary_search_by_key(&d, |(e, _)| *e);
+                &columns[at.unwrap_or_else(|_| panic!("S⁻¹ e_{d} of a DOF no link or force reads"))].1
+            }
+        }
+    }
+}
+
 /// Operators that depend on Ω and Δt, rebuilt when the spin changes.
 #[derive(Debug, Clone)]
 pub(super) struct Operators {
     /// Ω the operators were built for [rad/s].
     pub(super) omega: f64,
     /// S⁻¹, S = M + ½Δt(C + ΩG) + ¼Δt² K.
-    pub(super) s_inv: DMatrix<f64>,
-    /// −Δt S⁻¹ [K | C + ΩG]: u_free = u_n + P [q_M; u_n] + Δt S⁻¹ f.
-    pub(super) free_map: DMatrix<f64>,
+    pub(super) s_inv: Inverse,
+    /// −Δt S⁻¹ [K | C + ΩG]: u_free = u_n + P [q_M; u_n] + Δt S⁻¹ f; `None` with a banded step,
+    /// which evaluates it as it goes.
+    pub(super) free_map: Option<DMatrix<f64>>,
     /// Δt S⁻¹ b for each excitation vector, in excitation order (x then y for rotating ones).
     pub(super) input_response: Vec<DVector<f64>>,
 }
 
+/// The excitation vectors b in excitation order (x then y for rotating ones).
+fn excitation_vectors(excitations: &[Excitation]) -> impl Iterator<Item = &DVector<f64>> {
+    excitations.iter().flat_map(|e| match e {
+        Excitation::Constant(b) => vec![b],
+        Excitation::Rotating { x, y, .. } => vec![x, y],
+    })
+}
+
+/// The dense operators: S⁻¹ by an LU inverse, O(n³).
 pub(super) fn build_operators(
     system: &LinearSystem,
     excitations: &[Excitation],
@@ -34,39 +70,67 @@ pub(super) fn build_operators(
     kd.view_mut((0, 0), (n, n)).copy_from(&system.stiffness);
     kd.view_mut((0, n), (n, n)).copy_from(&d);
     let free_map = &s_inv * kd * (-dt);
-    let mut input_response = Vec::new();
-    for e in excitations {
-        match e {
-            Excitation::Constant(b) => input_response.push(&s_inv * b * dt),
-            Excitation::Rotating { x, y, .. } => {
-                input_response.push(&s_inv * x * dt);
-                input_response.push(&s_inv * y * dt);
-            }
-        }
-    }
-    Ok(Operators { omega, s_inv, free_map, input_response })
+    let input_response = excitation_vectors(excitations).map(|b| &s_inv * b * dt).collect();
+    Ok(Operators { omega, s_inv: Inverse::Dense(s_inv), free_map: Some(free_map), input_response })
 }
 
-/// The blocks of coupled DOFs with between [`MODAL_MIN_DOFS`] and [`MODAL_MAX_DOFS`] DOFs whose
-/// step map diagonalises cleanly, in modal coordinates; `read` are the DOFs links and forces use.
+/// The operators of a rig stepped banded throughout (`banded` over every DOF): S⁻¹'s columns at
+/// the `read` DOFs and the excitation responses by banded solves, O(n b) each.
+pub(super) fn banded_operators(
+    banded: &mut BandedStep,
+    excitations: &[Excitation],
+    dt: f64,
+    omega: f64,
+    read: &[usize],
+) -> Operators {
+    let n = banded.dofs();
+    let mut solve = |r: &[f64]| {
+        let mut x = vec![0.0; n];
+        banded.solve(r, &mut x);
+        x
+    };
+    let mut unit = vec![0.0; n];
+    let columns = read
+        .iter()
+        .map(|&d| {
+            unit[d] = 1.0;
+            let column = solve(&unit);
+            unit[d] = 0.0;
+            (d, column)
+        })
+        .collect();
+    let input_response = excitation_vectors(excitations).map(|b| DVector::from_vec(solve(b.as_slice())) * dt).collect();
+    Operators { omega, s_inv: Inverse::Columns(columns), free_map: None, input_response }
+}
+
+/// The blocks of coupled DOFs with between [`MODAL_MIN_DOFS`] and [`MODAL_MAX_DOFS`] DOFs: the
+/// candidates for modal coordinates.
+pub(super) fn modal_candidates(system: &LinearSystem) -> Vec<Vec<usize>> {
+    let blocks = coupled_blocks(&[&system.mass, &system.damping, &system.gyroscopic, &system.stiffness]);
+    blocks.into_iter().filter(|dofs| (MODAL_MIN_DOFS..=MODAL_MAX_DOFS).contains(&dofs.len())).collect()
+}
+
+/// The `candidates` whose step map diagonalises cleanly, in modal coordinates, from dense
+/// operators (none from banded ones); `read` are the DOFs links and forces use.
 pub(super) fn modal_blocks(
-    system: &LinearSystem,
+    candidates: &[Vec<usize>],
     ops: &Operators,
     mass_inv: &DMatrix<f64>,
     dt: f64,
     read: &[usize],
 ) -> Vec<ModalBlock> {
-    let blocks = coupled_blocks(&[&system.mass, &system.damping, &system.gyroscopic, &system.stiffness]);
-    blocks
+    let (Inverse::Dense(s_inv), Some(free_map)) = (&ops.s_inv, &ops.free_map) else {
+        return Vec::new();
+    };
+    candidates
         .iter()
-        .filter(|dofs| (MODAL_MIN_DOFS..=MODAL_MAX_DOFS).contains(&dofs.len()))
         .filter_map(|dofs| {
             let read: Vec<usize> = read.iter().copied().filter(|d| dofs.binary_search(d).is_ok()).collect();
             ModalBlock::new(&BlockOperators {
                 dofs,
                 read: &read,
-                free_map: &ops.free_map,
-                s_inv: &ops.s_inv,
+                free_map,
+                s_inv,
                 mass_inv,
                 excitation: &ops.input_response,
                 dt,
