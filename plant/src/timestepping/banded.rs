@@ -190,9 +190,34 @@ impl BandedStep {
     }
 
     /// x = S⁻¹ `product`: L y = product (unit lower), then U x = y. Each row adds the term of the
-    /// unknown found last at the end of its sum, so that consecutive rows overlap.
+    /// unknown found last at the end of its sum, so that consecutive rows overlap. A full FE
+    /// shaft's band (b = 7) has its rows unrolled; the arithmetic is the same for every b.
     fn solve_product(&mut self, x: &mut [f64]) {
-        let (n, b) = (self.product.len(), self.half);
+        match self.half {
+            7 => self.solve_rows::<7>(),
+            _ => self.solve_rows_of(self.half),
+        }
+        x.copy_from_slice(&self.backward[..self.product.len()]);
+    }
+
+    /// The two solves for a half-bandwidth known when compiled.
+    fn solve_rows<const B: usize>(&mut self) {
+        let n = self.product.len();
+        for (i, (&p, row)) in self.product.iter().zip(self.lower.chunks_exact(B)).enumerate() {
+            let known: &[f64; B] = self.forward[i..i + B].try_into().expect("B entries");
+            self.forward[B + i] = row.iter().zip(known).fold(p, |s, (lij, yj)| s - lij * yj);
+        }
+        for i in (0..n).rev() {
+            let row: &[f64; B] = self.upper[i * B..(i + 1) * B].try_into().expect("B entries");
+            let known: &[f64; B] = self.backward[i + 1..i + 1 + B].try_into().expect("B entries");
+            let s = row.iter().zip(known).rev().fold(self.forward[B + i], |s, (uij, xj)| s - uij * xj);
+            self.backward[i] = s * self.pivots[i];
+        }
+    }
+
+    /// The two solves for any half-bandwidth `b`.
+    fn solve_rows_of(&mut self, b: usize) {
+        let n = self.product.len();
         for (i, &p) in self.product.iter().enumerate() {
             let row = &self.lower[i * b..(i + 1) * b];
             let known = &self.forward[i..i + b];
@@ -204,7 +229,6 @@ impl BandedStep {
             let s = row.iter().zip(known).rev().fold(self.forward[b + i], |s, (uij, xj)| s - uij * xj);
             self.backward[i] = s * self.pivots[i];
         }
-        x.copy_from_slice(&self.backward[..n]);
     }
 }
 
@@ -279,5 +303,29 @@ mod tests {
             m.fill_upper_triangle(0.0, 1);
         }
         matches_the_dense_solve(&diagonal, 0);
+    }
+
+    #[test]
+    fn the_unrolled_rows_give_the_bits_of_the_general_ones() {
+        // Couplings up to seven DOFs apart, as a full FE shaft's; a long step, so that the band
+        // weighs as much as the diagonal and a change of order would show.
+        let n = 40;
+        let mut s = chain(n);
+        for i in 0..n - 7 {
+            s.stiffness[(i, i + 7)] = 2.0e5;
+            s.stiffness[(i + 7, i)] = 2.0e5;
+            s.gyroscopic[(i, i + 5)] = 0.25;
+            s.gyroscopic[(i + 5, i)] = -0.25;
+        }
+        let dofs: Vec<usize> = (0..n).collect();
+        let mut banded = BandedStep::new(&s, &dofs, 7, 1e-3, 300.0).unwrap();
+        let r: Vec<f64> = (0..n).map(|i| (i as f64 * 0.61).sin()).collect();
+        let mut unrolled = vec![0.0; n];
+        banded.solve(&r, &mut unrolled);
+        banded.product.copy_from_slice(&r);
+        banded.solve_rows_of(7);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&unrolled), bits(&banded.backward[..n]));
+        assert!(unrolled.iter().any(|&x| x != 0.0));
     }
 }
