@@ -75,10 +75,10 @@ pub(super) struct BandedStep {
     /// q_M and u_n with b zeros before and after: `padded_q[b + j]` = q_M,j.
     padded_q: Vec<f64>,
     padded_u: Vec<f64>,
-    /// Scratch: K q_M + (C + ΩG) u_n.
+    /// Scratch: the right-hand side r of S x = r (−Δt K q_M − Δt (C + ΩG) u_n in a step).
     product: Vec<f64>,
-    /// The forward solution L y = −product after b zeros, the backward one U x = y before b
-    /// zeros, so that every row of a solve has b terms.
+    /// The forward solution L y = r after b zeros, the backward one U x = y before b zeros, so
+    /// that every row of a solve has b terms.
     forward: Vec<f64>,
     backward: Vec<f64>,
 }
@@ -189,7 +189,7 @@ impl BandedStep {
         self.solve_product(x);
     }
 
-    /// x = S⁻¹ `product`: L y = product (unit lower), then U x = y. Each row adds the term of the
+    /// x = S⁻¹ r for r in `product`: L y = r (unit lower), then U x = y. Each row adds the term of the
     /// unknown found last at the end of its sum, so that consecutive rows overlap. A full FE
     /// shaft's band (b = 7) has its rows unrolled; the arithmetic is the same for every b.
     fn solve_product(&mut self, x: &mut [f64]) {
