@@ -60,7 +60,7 @@ fn the_default_keeps_modal_blocks_and_the_reference_rig_unbanded() {
     assert_eq!(reference.integrator().banded(), None);
     // The full FE model with modal damping: C is dense, so is the band.
     let full = rig(&["reduction.kind=\"full\"", "shaft.elements=40"], "modal");
-    assert!(full.integrator().modal_blocks().is_empty(), "174 DOF exceed MODAL_MAX_DOFS");
+    assert!(full.integrator().modal_blocks().is_empty(), "the rotor's 164 DOFs exceed MODAL_MAX_DOFS");
     assert_eq!(full.integrator().banded(), None);
     // With Rayleigh damping the same mesh is banded.
     let rayleigh = rig(&with(&RAYLEIGH, &["shaft.elements=40"]), "modal");
