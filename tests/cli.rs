@@ -148,6 +148,9 @@ fn a_short_passive_run_writes_the_summary_and_a_bit_identical_timeseries() {
         assert!(summary.pointer(key).is_some(), "summary.json lacks {key}");
     }
     assert_eq!(summary["performance"]["plant_steps"], 70_000);
+    // The reference rig: the 30 rotor DOFs modal, the ring's two axes dense.
+    let form = &summary["performance"]["free_flight"];
+    assert_eq!((&form["modal_dofs"], &form["banded_dofs"], &form["dense_dofs"]), (&30.into(), &0.into(), &2.into()));
     assert!(summary["contact"]["peak_force_n"].as_f64().unwrap() > 10.0, "the rotor reached the ring");
 }
 

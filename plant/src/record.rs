@@ -18,6 +18,7 @@ use crate::pacing::RealtimeReport;
 use crate::rig::Rig;
 use crate::run::Sample;
 use crate::scenario::{Mode, Scenario};
+use crate::timestepping::FreeFlightForm;
 
 /// Column header of `timeseries.csv`, units in the names. Row k: state at t_k, force over
 /// [t_k, t_k + ΔtC].
@@ -166,6 +167,10 @@ pub struct Performance {
     /// A controller in another process: what the exchange with it cost the plant.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub transport: Option<Transport>,
+    /// How the plant evaluated the free flight (modal, banded and dense DOFs); `None` in a
+    /// summary the orchestrator wrote for a plant that died.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub free_flight: Option<FreeFlightForm>,
 }
 
 /// What the exchange with a controller in another process cost the plant (docs/protocol.md,
@@ -343,6 +348,7 @@ impl Recorder {
             mean_contact_iterations: stats.iterations as f64 / stats.steps_with_laws.max(1) as f64,
             projections: stats.projections,
             transport: self.transport,
+            free_flight: Some(rig.integrator().free_flight_form()),
         };
         let mut summary = Summary::new(s, scenario_file, transport, error, self.metrics.finish(), performance, "plant");
         summary.realtime = self.realtime;
@@ -481,6 +487,7 @@ impl Summary {
             mean_contact_iterations: 0.0,
             projections: 0,
             transport: None,
+            free_flight: None,
         };
         let error = format!("{error} (summary written by the orchestrator from {periods} recorded periods)");
         Self::new(s, scenario_file, transport, Some(error), metrics.finish(), performance, "orchestrator")

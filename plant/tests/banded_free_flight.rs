@@ -62,9 +62,11 @@ fn the_default_keeps_modal_blocks_and_the_reference_rig_unbanded() {
     let full = rig(&["reduction.kind=\"full\"", "shaft.elements=40"], "modal");
     assert!(full.integrator().modal_blocks().is_empty(), "the rotor's 164 DOFs exceed MODAL_MAX_DOFS");
     assert_eq!(full.integrator().banded(), None);
-    // With Rayleigh damping the same mesh is banded.
+    // With Rayleigh damping the same mesh is banded, ring and all.
     let rayleigh = rig(&with(&RAYLEIGH, &["shaft.elements=40"]), "modal");
     assert_eq!(rayleigh.integrator().banded().map(|b| b.1), Some(7));
+    let form = rayleigh.integrator().free_flight_form();
+    assert_eq!((form.modal_dofs, form.banded_dofs, form.dense_dofs), (0, 166, 0));
 }
 
 #[test]

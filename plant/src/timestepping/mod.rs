@@ -40,6 +40,20 @@ pub struct PositionMap {
     modal: Vec<DMatrix<f64>>,
 }
 
+/// How a step evaluates the free flight, by DOFs (docs/numerics.md): what a run's cost per step
+/// follows from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub struct FreeFlightForm {
+    /// DOFs held as modal coordinates [-].
+    pub modal_dofs: usize,
+    /// DOFs stepped by banded matrices [-].
+    pub banded_dofs: usize,
+    /// Half-bandwidth of their matrices [-] (0 without banded DOFs).
+    pub half_bandwidth: usize,
+    /// DOFs stepped by the dense map [-].
+    pub dense_dofs: usize,
+}
+
 /// Per-link results of the last step.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct LinkImpulse {
@@ -249,6 +263,17 @@ impl MoreauJean {
     /// The blocks kept in modal coordinates: (DOFs, modal coordinates, residual, condition).
     pub fn modal_blocks(&self) -> Vec<(usize, usize, f64, f64)> {
         self.modal.iter().map(|b| (b.dofs.len(), b.modes(), b.residual, b.condition)).collect()
+    }
+
+    /// The DOFs in modal coordinates, banded and dense.
+    pub fn free_flight_form(&self) -> FreeFlightForm {
+        let (banded_dofs, half_bandwidth) = self.banded().unwrap_or((0, 0));
+        FreeFlightForm {
+            modal_dofs: self.modal.iter().map(|b| b.dofs.len()).sum(),
+            banded_dofs,
+            half_bandwidth,
+            dense_dofs: self.dense.len() - banded_dofs,
+        }
     }
 
     /// The DOFs stepped by banded matrices and their half-bandwidth, if any are.
