@@ -477,13 +477,17 @@ impl MoreauJean {
     /// banded step where there is one); Λ w + Σ a_k e_k on the modal blocks.
     fn free_flight(&mut self) {
         let (n, p) = (self.q.len(), self.dense.len());
+        // With modal blocks the dense DOFs are a subset: their (q_M, u_n) gathered in order.
+        let gathered = !self.modal.is_empty();
+        if gathered {
+            for (j, &d) in self.dense.iter().enumerate() {
+                self.dense_qu[j] = self.qu[d];
+                self.dense_qu[p + j] = self.qu[n + d];
+            }
+        }
         match (&mut self.banded, &self.dense_map) {
             (Some(banded), _) => {
-                for (j, &d) in self.dense.iter().enumerate() {
-                    self.dense_qu[j] = self.qu[d];
-                    self.dense_qu[p + j] = self.qu[n + d];
-                }
-                let (q_m, u) = self.dense_qu.split_at(p);
+                let (q_m, u) = if gathered { self.dense_qu.split_at(p) } else { self.qu.split_at(n) };
                 banded.increment(q_m, u, &mut self.dense_u_free);
                 for (j, &d) in self.dense.iter().enumerate() {
                     self.u_free[d] = self.u[d] + self.dense_u_free[j];
@@ -496,8 +500,6 @@ impl MoreauJean {
             }
             (None, Some(map)) => {
                 for (j, &d) in self.dense.iter().enumerate() {
-                    self.dense_qu[j] = self.qu[d];
-                    self.dense_qu[p + j] = self.qu[n + d];
                     self.dense_u_free[j] = self.u[d];
                 }
                 gemv_acc(&mut self.dense_u_free, map, &self.dense_qu);
