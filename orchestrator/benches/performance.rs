@@ -15,6 +15,7 @@ use std::time::{Duration, Instant};
 use plant::rig::Rig;
 use plant::run::{passive, run_closed_loop, Computed};
 use plant::scenario::Scenario;
+use plant::timestepping::FreeFlightForm;
 use protocol::ipc::{Hello, PlantEndpoint, Timeouts, WaitMode};
 use protocol::{ActuatorCommand, SensorFrame};
 
@@ -26,9 +27,10 @@ fn scenario(file: &str, overrides: &[&str]) -> Scenario {
     rubsim_orchestrator::setup::load(&path, &o).expect("bench scenario")
 }
 
-/// ns per fine step and the steps with a law, over `periods` controller periods after
-/// `warmup` periods, best of three; the controller library in the loop if the scenario is active.
-fn per_step(s: &Scenario, warmup: u64, periods: u64) -> (f64, usize) {
+/// ns per fine step over `periods` controller periods after `warmup` periods, best of three, the
+/// plant's DOFs and how its free flight was evaluated; the controller library in the loop if
+/// the scenario is active.
+fn per_step(s: &Scenario, warmup: u64, periods: u64) -> (f64, usize, FreeFlightForm) {
     let mut rig = Rig::from_scenario(s).expect("rig");
     let config = rubsim_orchestrator::setup::controller_config(s).expect("controller");
     let mut state = controller::ControllerState::default();
@@ -50,7 +52,7 @@ fn per_step(s: &Scenario, warmup: u64, periods: u64) -> (f64, usize) {
         run(&mut rig, periods);
         best = best.min(start.elapsed().as_secs_f64() * 1e9 / (periods * rig.steps_per_period()) as f64);
     }
-    (best, rig.integrator().q().len())
+    (best, rig.integrator().q().len(), rig.integrator().free_flight_form())
 }
 
 /// The same case with the dense map (the reference, and the "before") and the modal one.
@@ -69,7 +71,7 @@ fn plant_table() {
     ];
     for (label, file, overrides) in cases {
         for (model, extra) in [("Craig–Bampton", None), ("full FE", Some("reduction.kind=\"full\""))] {
-            let [(dense, dof), (modal, _)] = MAPS.map(|map| {
+            let [(dense, dof, _), (modal, _, _)] = MAPS.map(|map| {
                 let mut o = overrides.to_vec();
                 o.extend(extra);
                 o.push(map);
@@ -283,14 +285,16 @@ fn banded_table() {
             o.push(map);
             scenario("passive-500rpm.toml", &o)
         };
-        let (modal, banded) = (rig("solver.free_flight=\"modal\""), rig("solver.free_flight=\"banded\""));
-        let default = Rig::from_scenario(&modal).expect("rig");
-        let choice = if !default.integrator().modal_blocks().is_empty() { "modal" } else { "banded" };
-        let half = Rig::from_scenario(&banded).expect("rig").integrator().banded().map_or(0, |b| b.1);
         let periods = if elements >= 128 { 100 } else { 200 };
-        let modal_ns =
-            if choice == "modal" { format!("{:.0}", per_step(&modal, periods, periods).0) } else { "—".into() };
-        let (banded_ns, dofs) = per_step(&banded, periods, periods);
+        // The default; where it keeps no modal block it is the banded step itself.
+        let (default_ns, dofs, default) = per_step(&rig("solver.free_flight=\"modal\""), periods, periods);
+        let (choice, modal_ns, (banded_ns, _, banded)) = if default.modal_dofs > 0 {
+            let banded = per_step(&rig("solver.free_flight=\"banded\""), periods, periods);
+            ("modal", format!("{default_ns:.0}"), banded)
+        } else {
+            ("banded", "—".to_string(), (default_ns, dofs, default))
+        };
+        let half = banded.half_bandwidth;
         println!("| {elements} | {dofs} | {half} | {modal_ns} | {banded_ns:.0} | {choice} |");
     }
 }
