@@ -32,7 +32,8 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-#![forbid(unsafe_code)]
+// `timestepping::simd` alone allows it, for the AVX instructions (docs/numerics.md, "SIMD").
+#![deny(unsafe_code)]
 
 pub mod actuator;
 pub mod contact;

@@ -4,9 +4,9 @@
 
 use nalgebra::{Complex, DMatrix, DVector};
 
-use super::kernels::{add_terms_finite, dot, dot2, Rotation};
+use super::kernels::{add_terms_finite, dot, dot2, gemv_acc, Rotation};
 use super::modal::ModalForm;
-use crate::linalg::{axpy, gemv_acc};
+use crate::linalg::axpy;
 
 type C64 = Complex<f64>;
 

@@ -1,9 +1,14 @@
 //! The per-step kernels of a modal block on its interleaved state (ξ_k, η_k per mode), four
-//! lanes at a time with `wide` (portable SIMD in safe code). Every lane does the IEEE operations
-//! a scalar loop would do, in the same order: the bits do not depend on the lane width, and the
-//! tests below hold each kernel to its scalar form.
+//! lanes at a time. Every lane does the IEEE operations a scalar loop would do, in the same
+//! order: the bits do not depend on the lane width, and the tests below hold each kernel to its
+//! scalar form. The kernels of the modal passes run through [`simd::run`], with AVX where the
+//! CPU has it; the one-lane kernels of the live space use `wide`'s lanes (portable SIMD in safe
+//! code) directly.
 
+use nalgebra::DMatrix;
 use wide::f64x4;
+
+use super::simd::{self, Kernel, Lanes};
 
 /// Lanes of four of a slice and its tail of fewer than four.
 #[inline(always)]
@@ -15,26 +20,53 @@ fn lanes(x: &[f64]) -> (&[[f64; 4]], &[f64]) {
 /// plus the tail (fewer than four terms) summed in order.
 #[inline]
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let ((ca, ta), (cb, tb)) = (lanes(a), lanes(b));
-    let tail: f64 = ta.iter().zip(tb).fold(0.0, |t, (x, y)| t + x * y);
-    let s = ca.iter().zip(cb).fold(f64x4::ZERO, |s, (x, y)| s + f64x4::from(*x) * f64x4::from(*y)).to_array();
-    (s[0] + s[1]) + (s[2] + s[3]) + tail
+    simd::run(Dot { a, b })
+}
+
+struct Dot<'a> {
+    a: &'a [f64],
+    b: &'a [f64],
+}
+
+impl Kernel for Dot<'_> {
+    type Output = f64;
+    #[inline(always)]
+    fn run<L: Lanes>(self) -> f64 {
+        let ((ca, ta), (cb, tb)) = (lanes(self.a), lanes(self.b));
+        let tail: f64 = ta.iter().zip(tb).fold(0.0, |t, (x, y)| t + x * y);
+        let s = ca.iter().zip(cb).fold(L::ZERO, |s, (x, y)| s + L::load(x) * L::load(y)).store();
+        (s[0] + s[1]) + (s[2] + s[3]) + tail
+    }
 }
 
 /// (a · x, b · x) in one pass over x, each summed as [`dot`] sums it.
 #[inline]
 pub fn dot2(a: &[f64], b: &[f64], x: &[f64]) -> (f64, f64) {
-    let ((ca, ta), (cb, tb), (cx, tx)) = (lanes(a), lanes(b), lanes(x));
-    let tail = |t: &[f64]| t.iter().zip(tx).fold(0.0, |s, (p, q)| s + p * q);
-    let (tail_a, tail_b) = (tail(ta), tail(tb));
-    let (mut s, mut t) = (f64x4::ZERO, f64x4::ZERO);
-    for ((p, q), y) in ca.iter().zip(cb).zip(cx) {
-        let y = f64x4::from(*y);
-        s += f64x4::from(*p) * y;
-        t += f64x4::from(*q) * y;
+    simd::run(Dot2 { a, b, x })
+}
+
+struct Dot2<'a> {
+    a: &'a [f64],
+    b: &'a [f64],
+    x: &'a [f64],
+}
+
+impl Kernel for Dot2<'_> {
+    type Output = (f64, f64);
+    #[inline(always)]
+    fn run<L: Lanes>(self) -> (f64, f64) {
+        let ((ca, ta), (cb, tb), (cx, tx)) = (lanes(self.a), lanes(self.b), lanes(self.x));
+        let tail = |t: &[f64]| t.iter().zip(tx).fold(0.0, |s, (p, q)| s + p * q);
+        let (tail_a, tail_b) = (tail(ta), tail(tb));
+        let (mut s, mut t) = (L::ZERO, L::ZERO);
+        for ((p, q), y) in ca.iter().zip(cb).zip(cx) {
+            let y = L::load(y);
+            s += L::load(p) * y;
+            t += L::load(q) * y;
+        }
+        let (s, t) = (s.store(), t.store());
+        ((s[0] + s[1]) + (s[2] + s[3]) + tail_a, (t[0] + t[1]) + (t[2] + t[3]) + tail_b)
     }
-    let (s, t) = (s.to_array(), t.to_array());
-    ((s[0] + s[1]) + (s[2] + s[3]) + tail_a, (t[0] + t[1]) + (t[2] + t[3]) + tail_b)
 }
 
 /// The eigenvalues λ_k = a_k + i b_k laid out against the interleaved state: `diagonal` holds
@@ -55,28 +87,43 @@ impl Rotation {
     /// ξ ← (a ξ − b η) + …, η ← (a η + b ξ) + ….
     #[inline]
     pub fn advance(&self, state: &mut [f64], terms: &[(&[f64], f64)]) {
+        simd::run(Advance { rotation: self, state, terms });
+    }
+}
+
+struct Advance<'a> {
+    rotation: &'a Rotation,
+    state: &'a mut [f64],
+    terms: &'a [(&'a [f64], f64)],
+}
+
+impl Kernel for Advance<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<L: Lanes>(self) {
+        let Self { rotation, state, terms } = self;
         let whole = state.len() - state.len() % 4;
-        let (d4, c4) = (lanes(&self.diagonal).0, lanes(&self.cross).0);
+        let (d4, c4) = (lanes(&rotation.diagonal).0, lanes(&rotation.cross).0);
         let modes = state.as_chunks_mut::<4>().0.iter_mut().zip(d4).zip(c4);
         match *terms {
-            [] => modes.for_each(|((w, d), c)| *w = rotated(w, d, c).to_array()),
+            [] => modes.for_each(|((w, d), c)| *w = rotated::<L>(w, d, c).store()),
             [(x0, a0), (x1, a1)] => {
-                let (a0, a1) = (f64x4::splat(a0), f64x4::splat(a1));
+                let (a0, a1) = (L::splat(a0), L::splat(a1));
                 for ((((w, d), c), x0), x1) in modes.zip(lanes(x0).0).zip(lanes(x1).0) {
-                    *w = (rotated(w, d, c) + a0 * f64x4::from(*x0) + a1 * f64x4::from(*x1)).to_array();
+                    *w = (rotated::<L>(w, d, c) + a0 * L::load(x0) + a1 * L::load(x1)).store();
                 }
             }
             _ => {
                 for (k, ((w, d), c)) in modes.enumerate() {
-                    let add = |s: f64x4, &(x, a): &(&[f64], f64)| s + f64x4::splat(a) * f64x4::from(lanes(x).0[k]);
-                    *w = terms.iter().fold(rotated(w, d, c), add).to_array();
+                    let add = |s: L, &(x, a): &(&[f64], f64)| s + L::splat(a) * L::load(&lanes(x).0[k]);
+                    *w = terms.iter().fold(rotated::<L>(w, d, c), add).store();
                 }
             }
         }
         // An odd number of modes leaves one (ξ, η) pair.
         for k in (whole..state.len()).step_by(2) {
             let (x, y) = (state[k], state[k + 1]);
-            let (a, b) = (self.diagonal[k], self.cross[k + 1]);
+            let (a, b) = (rotation.diagonal[k], rotation.cross[k + 1]);
             state[k] = terms.iter().fold(a * x - b * y, |s, &(v, amp)| s + amp * v[k]);
             state[k + 1] = terms.iter().fold(a * y + b * x, |s, &(v, amp)| s + amp * v[k + 1]);
         }
@@ -86,9 +133,55 @@ impl Rotation {
 /// diagonal ∘ w + cross ∘ swap(w) on two modes: (a ξ + (−b) η, a η + b ξ), which are
 /// a ξ − b η and b ξ + a η bit for bit.
 #[inline(always)]
-fn rotated(w: &[f64; 4], d: &[f64; 4], c: &[f64; 4]) -> f64x4 {
-    let swapped = f64x4::from([w[1], w[0], w[3], w[2]]);
-    f64x4::from(*d) * f64x4::from(*w) + f64x4::from(*c) * swapped
+fn rotated<L: Lanes>(w: &[f64; 4], d: &[f64; 4], c: &[f64; 4]) -> L {
+    L::load(d) * L::load(w) + L::load(c) * L::swapped(w)
+}
+
+/// y ← y + A x with each yᵢ summed over j = 0, 1, … strictly in order: a fixed summation order
+/// (no fast-math needed to vectorise), the same bits as the plain column loop. Four columns are
+/// taken per pass so y is loaded and stored a quarter as often.
+#[inline]
+pub fn gemv_acc(y: &mut [f64], a: &DMatrix<f64>, x: &[f64]) {
+    assert_eq!(y.len(), a.nrows());
+    assert_eq!(x.len(), a.ncols());
+    simd::run(Gemv { y, a, x });
+}
+
+struct Gemv<'a> {
+    y: &'a mut [f64],
+    a: &'a DMatrix<f64>,
+    x: &'a [f64],
+}
+
+impl Kernel for Gemv<'_> {
+    type Output = ();
+    /// Plain loops over the rows, which the compiler vectorises for the lanes' instructions
+    /// (`L` picks them: the body is compiled once per lane type).
+    #[inline(always)]
+    fn run<L: Lanes>(self) {
+        let Self { y, a, x } = self;
+        let n = a.nrows();
+        let data = a.as_slice();
+        let mut blocks = x.chunks_exact(4);
+        let mut j = 0;
+        for xs in &mut blocks {
+            let c0 = &data[j * n..(j + 1) * n];
+            let c1 = &data[(j + 1) * n..(j + 2) * n];
+            let c2 = &data[(j + 2) * n..(j + 3) * n];
+            let c3 = &data[(j + 3) * n..(j + 4) * n];
+            for i in 0..n {
+                y[i] = y[i] + c0[i] * xs[0] + c1[i] * xs[1] + c2[i] * xs[2] + c3[i] * xs[3];
+            }
+            j += 4;
+        }
+        for &xj in blocks.remainder() {
+            let col = &data[j * n..(j + 1) * n];
+            for (yi, &aij) in y.iter_mut().zip(col) {
+                *yi += aij * xj;
+            }
+            j += 1;
+        }
+    }
 }
 
 /// y ← y + a x over whole lanes of four (both lengths a multiple of four).
@@ -133,45 +226,59 @@ pub fn dot_lanes(a: &[f64], b: &[f64]) -> f64 {
 /// y is NaN or infinite.
 #[inline]
 pub fn add_terms_finite(y: &mut [f64], terms: &[(&[f64], f64)]) -> bool {
-    let whole = y.len() - y.len() % 4;
-    let mut check = f64x4::ZERO;
-    let mut store = |w: &mut [f64; 4], sum: f64x4| {
-        check += f64x4::ZERO * sum;
-        *w = sum.to_array();
-    };
-    let ys = y.as_chunks_mut::<4>().0.iter_mut();
-    let term = |i: usize| (f64x4::splat(terms[i].1), lanes(terms[i].0).0);
-    // The rig's cases (nothing; W Λ or a shift on the aux node's x and y; both) without a loop
-    // over the terms.
-    match terms.len() {
-        0 => ys.for_each(|w| store(w, f64x4::from(*w))),
-        2 => {
-            let ((a0, x0), (a1, x1)) = (term(0), term(1));
-            for ((w, x0), x1) in ys.zip(x0).zip(x1) {
-                store(w, f64x4::from(*w) + a0 * f64x4::from(*x0) + a1 * f64x4::from(*x1));
+    simd::run(AddTerms { y, terms })
+}
+
+struct AddTerms<'a> {
+    y: &'a mut [f64],
+    terms: &'a [(&'a [f64], f64)],
+}
+
+impl Kernel for AddTerms<'_> {
+    type Output = bool;
+    #[inline(always)]
+    fn run<L: Lanes>(self) -> bool {
+        let Self { y, terms } = self;
+        let whole = y.len() - y.len() % 4;
+        let mut check = L::ZERO;
+        let mut store = |w: &mut [f64; 4], sum: L| {
+            check += L::ZERO * sum;
+            *w = sum.store();
+        };
+        let ys = y.as_chunks_mut::<4>().0.iter_mut();
+        let term = |i: usize| (L::splat(terms[i].1), lanes(terms[i].0).0);
+        // The rig's cases (nothing; W Λ or a shift on the aux node's x and y; both) without a loop
+        // over the terms.
+        match terms.len() {
+            0 => ys.for_each(|w| store(w, L::load(w))),
+            2 => {
+                let ((a0, x0), (a1, x1)) = (term(0), term(1));
+                for ((w, x0), x1) in ys.zip(x0).zip(x1) {
+                    store(w, L::load(w) + a0 * L::load(x0) + a1 * L::load(x1));
+                }
+            }
+            4 => {
+                let ((a0, x0), (a1, x1), (a2, x2), (a3, x3)) = (term(0), term(1), term(2), term(3));
+                for ((((w, x0), x1), x2), x3) in ys.zip(x0).zip(x1).zip(x2).zip(x3) {
+                    let sum = L::load(w) + a0 * L::load(x0) + a1 * L::load(x1);
+                    store(w, sum + a2 * L::load(x2) + a3 * L::load(x3));
+                }
+            }
+            _ => {
+                for (k, w) in ys.enumerate() {
+                    let add = |s: L, &(x, a): &(&[f64], f64)| s + L::splat(a) * L::load(&lanes(x).0[k]);
+                    store(w, terms.iter().fold(L::load(w), add));
+                }
             }
         }
-        4 => {
-            let ((a0, x0), (a1, x1), (a2, x2), (a3, x3)) = (term(0), term(1), term(2), term(3));
-            for ((((w, x0), x1), x2), x3) in ys.zip(x0).zip(x1).zip(x2).zip(x3) {
-                let sum = f64x4::from(*w) + a0 * f64x4::from(*x0) + a1 * f64x4::from(*x1);
-                store(w, sum + a2 * f64x4::from(*x2) + a3 * f64x4::from(*x3));
-            }
+        let mut tail = 0.0;
+        for k in whole..y.len() {
+            y[k] = terms.iter().fold(y[k], |s, &(x, a)| s + a * x[k]);
+            tail += 0.0 * y[k];
         }
-        _ => {
-            for (k, w) in ys.enumerate() {
-                let add = |s: f64x4, &(x, a): &(&[f64], f64)| s + f64x4::splat(a) * f64x4::from(lanes(x).0[k]);
-                store(w, terms.iter().fold(f64x4::from(*w), add));
-            }
-        }
+        let c = check.store();
+        (c[0] + c[1] + c[2] + c[3] + tail) == 0.0
     }
-    let mut tail = 0.0;
-    for k in whole..y.len() {
-        y[k] = terms.iter().fold(y[k], |s, &(x, a)| s + a * x[k]);
-        tail += 0.0 * y[k];
-    }
-    let c = check.to_array();
-    (c[0] + c[1] + c[2] + c[3] + tail) == 0.0
 }
 
 #[cfg(test)]
@@ -195,8 +302,12 @@ mod tests {
                 s[j % 4] += a[j] * b[j];
             }
             let tail = (20..23).fold(0.0, |t, j| t + a[j] * b[j]);
-            prop_assert_eq!(dot(&a, &b).to_bits(), ((s[0] + s[1]) + (s[2] + s[3]) + tail).to_bits());
+            let scalar = ((s[0] + s[1]) + (s[2] + s[3]) + tail).to_bits();
+            prop_assert_eq!(dot(&a, &b).to_bits(), scalar);
+            prop_assert_eq!(Dot { a: &a, b: &b }.run::<f64x4>().to_bits(), scalar);
             let (p, q) = dot2(&a, &b, &b);
+            prop_assert_eq!((p.to_bits(), q.to_bits()), (dot(&a, &b).to_bits(), dot(&b, &b).to_bits()));
+            let (p, q) = Dot2 { a: &a, b: &b, x: &b }.run::<f64x4>();
             prop_assert_eq!((p.to_bits(), q.to_bits()), (dot(&a, &b).to_bits(), dot(&b, &b).to_bits()));
         }
 
@@ -213,6 +324,10 @@ mod tests {
             let mut lanes = w.clone();
             Rotation::new(&re, &im).advance(&mut lanes, &[(&x0, a0), (&x1, a1)]);
             prop_assert_eq!(bits(&lanes), bits(&scalar));
+            let mut baseline = w.clone();
+            let rotation = Rotation::new(&re, &im);
+            Advance { rotation: &rotation, state: &mut baseline, terms: &[(&x0, a0), (&x1, a1)] }.run::<f64x4>();
+            prop_assert_eq!(bits(&baseline), bits(&scalar));
             let mut three = w.clone();
             Rotation::new(&re, &im).advance(&mut three, &[(&x0, a0), (&x1, a1), (&x1, 0.0)]);
             let plus_zero: Vec<f64> = scalar.iter().zip(&x1).map(|(s, x)| s + 0.0 * x).collect();
@@ -254,11 +369,35 @@ mod tests {
             let mut fused = y.clone();
             prop_assert!(add_terms_finite(&mut fused, &terms));
             prop_assert_eq!(bits(&fused), bits(&scalar));
+            let mut baseline = y.clone();
+            let finite = AddTerms { y: &mut baseline, terms: &terms }.run::<f64x4>();
+            prop_assert!(finite);
+            prop_assert_eq!(bits(&baseline), bits(&scalar));
             if bad < 11 {
                 let mut broken = y.clone();
                 broken[bad] = f64::NAN;
                 prop_assert!(!add_terms_finite(&mut broken, &terms));
             }
+        }
+    }
+
+    #[test]
+    fn blocked_gemv_gives_the_bits_of_the_plain_column_loop() {
+        for (rows, cols) in [(7, 13), (32, 64), (5, 3)] {
+            let a = DMatrix::from_fn(rows, cols, |i, j| ((i * 31 + j * 17) as f64).sin() * 1e3);
+            let x: Vec<f64> = (0..cols).map(|j| (j as f64 * 0.7).cos()).collect();
+            let mut plain = vec![0.25; rows];
+            for (j, &xj) in x.iter().enumerate() {
+                for i in 0..rows {
+                    plain[i] += a[(i, j)] * xj;
+                }
+            }
+            let mut y = vec![0.25; rows];
+            gemv_acc(&mut y, &a, &x);
+            assert_eq!(bits(&y), bits(&plain));
+            let mut baseline = vec![0.25; rows];
+            Gemv { y: &mut baseline, a: &a, x: &x }.run::<f64x4>();
+            assert_eq!(bits(&baseline), bits(&plain));
         }
     }
 

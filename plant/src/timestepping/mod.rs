@@ -10,8 +10,9 @@ use std::cell::OnceCell;
 use nalgebra::DMatrix;
 
 use crate::contact::{ActiveLaw, DelassusProblem, Link, SparseRow};
-use crate::linalg::{axpy, gemv_acc};
+use crate::linalg::axpy;
 use crate::spin::SpinSchedule;
+use kernels::gemv_acc;
 
 mod banded;
 mod free_flight;
@@ -20,6 +21,7 @@ mod laws;
 mod modal;
 mod operators;
 mod parameters;
+mod simd;
 mod system;
 
 use banded::BandedStep;
