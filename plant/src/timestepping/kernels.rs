@@ -144,6 +144,16 @@ fn rotated<L: Lanes>(w: &[f64; 4], d: &[f64; 4], c: &[f64; 4]) -> L {
 pub fn gemv_acc(y: &mut [f64], a: &DMatrix<f64>, x: &[f64]) {
     assert_eq!(y.len(), a.nrows());
     assert_eq!(x.len(), a.ncols());
+    if a.nrows() < 4 {
+        // Fewer rows than a lane (the ring's two axes): each yᵢ summed over j in order, the
+        // same bits without the blocked loop's set-up, which costs more than the products.
+        for (column, xj) in a.as_slice().chunks_exact(a.nrows()).zip(x) {
+            for (yi, aij) in y.iter_mut().zip(column) {
+                *yi += aij * xj;
+            }
+        }
+        return;
+    }
     simd::run(Gemv { y, a, x });
 }
 
@@ -383,7 +393,7 @@ mod tests {
 
     #[test]
     fn blocked_gemv_gives_the_bits_of_the_plain_column_loop() {
-        for (rows, cols) in [(7, 13), (32, 64), (5, 3)] {
+        for (rows, cols) in [(7, 13), (32, 64), (5, 3), (2, 4), (3, 9), (1, 2)] {
             let a = DMatrix::from_fn(rows, cols, |i, j| ((i * 31 + j * 17) as f64).sin() * 1e3);
             let x: Vec<f64> = (0..cols).map(|j| (j as f64 * 0.7).cos()).collect();
             let mut plain = vec![0.25; rows];
