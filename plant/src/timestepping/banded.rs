@@ -6,7 +6,38 @@
 
 use nalgebra::DMatrix;
 
+use super::simd::{self, Kernel, Lanes};
 use super::LinearSystem;
+
+/// −(Δt K q_M + Δt (C + ΩG) u_n) into `product` from the matrices by diagonals and the padded
+/// vectors of [`BandedStep`]: each row summed over ascending columns, K's term before C's, all
+/// rows of a diagonal in one pass (plain loops over the rows, vectorised for the lanes'
+/// instructions: AVX where the CPU has it).
+struct DiagonalProducts<'a> {
+    product: &'a mut [f64],
+    stiffness: &'a [f64],
+    damping: &'a [f64],
+    q: &'a [f64],
+    u: &'a [f64],
+}
+
+impl Kernel for DiagonalProducts<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<L: Lanes>(self) {
+        let n = self.product.len();
+        let product = &mut self.product[..n];
+        product.fill(0.0);
+        for o in 0..self.stiffness.len() / n {
+            let (k, c) = (&self.stiffness[o * n..(o + 1) * n], &self.damping[o * n..(o + 1) * n]);
+            let (q, v) = (&self.q[o..o + n], &self.u[o..o + n]);
+            for (((s, kij), cij), (qj, vj)) in product.iter_mut().zip(k).zip(c).zip(q.iter().zip(v)) {
+                *s = *s + kij * qj + cij * vj;
+            }
+        }
+        product.iter_mut().for_each(|p| *p = -*p);
+    }
+}
 
 /// Band storage of a square matrix, for the factorisation: row i holds the columns i − b ..= i + b at
 /// `i * (2b + 1) + (j + b − i)`; entries outside the matrix are zero.
@@ -170,16 +201,13 @@ impl BandedStep {
         let (n, b) = (self.product.len(), self.half);
         self.padded_q[b..b + n].copy_from_slice(q_m);
         self.padded_u[b..b + n].copy_from_slice(u);
-        let product = &mut self.product[..n];
-        product.fill(0.0);
-        for o in 0..=2 * b {
-            let (k, c) = (&self.stiffness[o * n..(o + 1) * n], &self.damping[o * n..(o + 1) * n]);
-            let (q, v) = (&self.padded_q[o..o + n], &self.padded_u[o..o + n]);
-            for (((s, kij), cij), (qj, vj)) in product.iter_mut().zip(k).zip(c).zip(q.iter().zip(v)) {
-                *s = *s + kij * qj + cij * vj;
-            }
-        }
-        product.iter_mut().for_each(|p| *p = -*p);
+        simd::run(DiagonalProducts {
+            product: &mut self.product,
+            stiffness: &self.stiffness,
+            damping: &self.damping,
+            q: &self.padded_q,
+            u: &self.padded_u,
+        });
         self.solve_product(increment);
     }
 
@@ -303,6 +331,41 @@ mod tests {
             m.fill_upper_triangle(0.0, 1);
         }
         matches_the_dense_solve(&diagonal, 0);
+    }
+
+    #[test]
+    fn the_products_give_the_same_bits_in_either_instruction_set() {
+        let (n, half) = (37, 7);
+        let s = chain(n);
+        let dofs: Vec<usize> = (0..n).collect();
+        let mut banded = BandedStep::new(&s, &dofs, half, 1e-5, 300.0).unwrap();
+        let q: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin() * 1e-4).collect();
+        let u: Vec<f64> = (0..n).map(|i| (i as f64 * 0.91).cos() * 1e-2).collect();
+        let mut x = vec![0.0; n];
+        banded.increment(&q, &u, &mut x);
+        let dispatched = banded.product.clone();
+        let mut baseline = vec![0.0; n];
+        DiagonalProducts {
+            product: &mut baseline,
+            stiffness: &banded.stiffness,
+            damping: &banded.damping,
+            q: &banded.padded_q,
+            u: &banded.padded_u,
+        }
+        .run::<wide::f64x4>();
+        // Row by row in the order the doc gives: K's term, then C's, over ascending columns.
+        let scalar: Vec<f64> = (0..n)
+            .map(|i| {
+                -(0..=2 * half).fold(0.0, |acc, o| {
+                    acc + banded.stiffness[o * n + i] * banded.padded_q[o + i]
+                        + banded.damping[o * n + i] * banded.padded_u[o + i]
+                })
+            })
+            .collect();
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&dispatched), bits(&scalar));
+        assert_eq!(bits(&baseline), bits(&scalar));
+        assert!(scalar.iter().all(|&x| x != 0.0));
     }
 
     #[test]
