@@ -49,6 +49,10 @@ fn same_records(out: &Path, reference: &Path, what: &str) {
     }
 }
 
+/// The same files in every wait mode, whichever wake-ups the plant leaves out: none for a
+/// controller that blocks at once, all for one that never blocks, and in hybrid those of the
+/// periods whose y_k came while the controller still polled (most of them, a period taking
+/// some 10 µs of its 50).
 #[test]
 fn two_processes_give_bit_identical_files_to_one_process_in_every_wait_mode() {
     let dir = temp_dir("identical");
@@ -58,8 +62,14 @@ fn two_processes_give_bit_identical_files_to_one_process_in_every_wait_mode() {
         let o = run(&strs(&active(&out, &[&SHORT[..], &["--wait", wait]].concat())));
         assert!(o.status.success(), "{wait}: {}", stderr(&o));
         same_records(&out, &reference, wait);
-        let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
-        assert!(summary.contains("\"transport\": \"two-process rubsim-"), "{summary}");
+        let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
+        assert!(text.contains("\"transport\": \"two-process rubsim-"), "{text}");
+        let woken = summary(&out)["performance"]["transport"]["woken_periods"].as_u64().unwrap();
+        match wait {
+            "spin" => assert_eq!(woken, 0),
+            "block" => assert_eq!(woken, 6000),
+            _ => assert!(woken < 3000, "hybrid woke the controller in {woken} of 6000 periods"),
+        }
     }
 }
 

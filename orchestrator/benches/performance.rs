@@ -223,24 +223,25 @@ fn rubsim_wall(extra: &[&str]) -> (f64, Option<plant::record::Transport>) {
 fn cosim_table() {
     println!("\n## The active reference run (8 s simulated), best of 3\n");
     println!(
-        "| mode | wall s | real-time factor | periods the plant waited for u_k, s | publish y_k µs | take u_k µs |"
+        "| mode | wall s | real-time factor | periods the plant waited for u_k, s | publish y_k µs | take u_k µs | periods it woke the controller |"
     );
-    println!("|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|");
     let (dense, _) = rubsim_wall(&["--in-process", "--set", MAPS[0]]);
-    println!("| in process, dense map | {dense:.3} | {:.2} | | | |", 8.0 / dense);
+    println!("| in process, dense map | {dense:.3} | {:.2} | | | | |", 8.0 / dense);
     let (inside, _) = rubsim_wall(&["--in-process"]);
-    println!("| in process, modal | {inside:.3} | {:.2} | | | |", 8.0 / inside);
+    println!("| in process, modal | {inside:.3} | {:.2} | | | | |", 8.0 / inside);
     for wait in ["hybrid", "spin", "block"] {
         let (apart, transport) = rubsim_wall(&["--wait", wait]);
         let t = transport.expect("a two-process run reports its transport");
         println!(
-            "| two processes, modal, {wait} | {apart:.3} | {:.2} (× {:.3} of in process) | {} of 80 000, {:.3} | {:.2} | {:.2} |",
+            "| two processes, modal, {wait} | {apart:.3} | {:.2} (× {:.3} of in process) | {} of 80 000, {:.3} | {:.2} | {:.2} | {} |",
             8.0 / apart,
             apart / inside,
             t.waited_periods,
             t.wait_s,
             t.publish_s * 1e6,
-            t.take_s * 1e6
+            t.take_s * 1e6,
+            t.woken_periods
         );
     }
 }

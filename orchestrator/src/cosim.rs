@@ -281,12 +281,13 @@ pub fn report_pace(summary: &Summary) {
     let periods = (summary.performance.simulated_s / summary.dt_controller).round();
     println!(
         "pace: the plant waited for the controller in {} of {periods} periods, {:.3} s of the run's {:.3} s; \
-         publishing y_k took it {:.2} µs a period, taking u_k {:.2} µs",
+         publishing y_k took it {:.2} µs a period, taking u_k {:.2} µs; it woke the controller in {} periods",
         t.waited_periods,
         t.wait_s,
         summary.performance.wall_s,
         t.publish_s * 1e6,
-        t.take_s * 1e6
+        t.take_s * 1e6,
+        t.woken_periods
     );
 }
 

@@ -188,6 +188,10 @@ pub struct Transport {
     /// Mean wall time of taking u_k when it was there at the first look [s], over every
     /// [`TIMED_EVERY`]th period.
     pub take_s: f64,
+    /// Publishes of y_k that woke the controller through its event [-]; the others came while
+    /// it was still polling, by its own account (docs/protocol.md, "Waking the controller").
+    #[serde(default)]
+    pub woken_periods: u64,
 }
 
 /// The periods whose publish and take a two-process plant times: one in this many, so that the

@@ -35,10 +35,16 @@ pub struct Hello {
     pub dt_controller: f64,
     /// The periods it will answer.
     pub periods: u64,
+    /// How long after sending a command it keeps polling for the next frame before it may
+    /// block on the event [ns]: `u64::MAX` never blocks (spin), 0 may block at once. A promise
+    /// the plant relies on to leave out wake-ups (docs/protocol.md, "Waking the controller"),
+    /// not compared with anything.
+    pub polls_after_send_ns: u64,
 }
 
 impl Hello {
-    /// The greeting of a controller of this build for a run of `periods` periods of `dt`.
+    /// The greeting of a controller of this build for a run of `periods` periods of `dt`,
+    /// promising no polling ([`ControllerEndpoint::connect`] states its wait mode's).
     pub fn new(dt_controller: f64, periods: u64) -> Self {
         Self {
             protocol_version: PROTOCOL_VERSION as u64,
@@ -46,6 +52,7 @@ impl Hello {
             command_size: std::mem::size_of::<ActuatorCommand>() as u64,
             dt_controller,
             periods,
+            polls_after_send_ns: 0,
         }
     }
 
@@ -93,6 +100,16 @@ impl WaitMode {
             Self::Spin => "spin",
             Self::Block => "block",
             Self::Hybrid => "hybrid",
+        }
+    }
+
+    /// How long a waiter in this mode polls before it may block [ns]: what a controller's
+    /// [`Hello::polls_after_send_ns`] states. It takes its first look after it has sent.
+    pub fn polls_after_send_ns(self) -> u64 {
+        match self {
+            Self::Spin => u64::MAX,
+            Self::Block => 0,
+            Self::Hybrid => SPIN_BUDGET.as_nanos() as u64,
         }
     }
 }
@@ -192,6 +209,9 @@ const SLICE: Duration = Duration::from_millis(100);
 /// Messages a subscriber of `PREFIX/sensor` or `PREFIX/command` holds before the oldest is lost.
 pub const SUBSCRIBER_BUFFER: usize = 64;
 const SPIN_BUDGET: Duration = Duration::from_micros(50);
+/// What a publish must come before the end of the controller's polling to leave out its
+/// wake-up [ns]: far more than a store takes to reach the other core.
+const WAKE_MARGIN_NS: u64 = 10_000;
 
 /// The service names of one run.
 pub fn service_name(prefix: &str, what: &str) -> Result<ServiceName, IpcError> {
@@ -221,6 +241,15 @@ pub struct Endpoint<
     last_heard_ns: std::cell::Cell<u64>,
     /// The lock-step receives that found nothing at their first look.
     waits: std::cell::Cell<Waits>,
+    /// The peer's [`Hello::polls_after_send_ns`] (the plant's side), `None` for a peer that
+    /// states nothing (the controller's side: the plant's wait is its `--wait`).
+    peer_polls_ns: Option<u64>,
+    /// When the last send began ([`crate::realtime::now_ns`], ns; 0 before the first).
+    last_send_ns: std::cell::Cell<u64>,
+    /// Whether a lock-step receive has taken the peer's answer to the last message sent.
+    answered: std::cell::Cell<bool>,
+    /// Sends that woke the peer through the event [-].
+    woken: std::cell::Cell<u64>,
 }
 
 /// The lock-step receives ([`Endpoint::receive`]) that had to wait: the peer's message was not
@@ -352,16 +381,46 @@ impl<Tx: std::fmt::Debug + ZeroCopySend + Copy + 'static, Rx: std::fmt::Debug + 
             last_signal_poll,
             last_heard_ns,
             waits: std::cell::Cell::new(Waits::default()),
+            peer_polls_ns: None,
+            last_send_ns: std::cell::Cell::new(0),
+            answered: std::cell::Cell::new(false),
+            woken: std::cell::Cell::new(0),
         })
     }
 
-    /// Publishes `value` and wakes the peer.
+    /// Publishes `value` and wakes the peer unless it is still polling (docs/protocol.md,
+    /// "Waking the controller").
     pub fn send(&self, value: Tx) -> Result<(), IpcError> {
+        let started = crate::realtime::now_ns();
         self.publisher.send_copy(value).map_err(transport)?;
-        if self.mode != WaitMode::Spin {
+        let previous = self.last_send_ns.replace(started);
+        if self.may_be_blocked(self.answered.replace(false), previous) {
             self.notifier.notify().map_err(transport)?;
+            self.woken.set(self.woken.get() + 1);
         }
         Ok(())
+    }
+
+    /// Whether the peer may be blocked on the event when a send has just published, the last
+    /// one having begun at `previous_ns`. A peer that states how long it polls after sending
+    /// answered that last message after it began (`answered`: a lock-step receive took the
+    /// answer), and polls from then on: if this publish came that long before the end of the
+    /// polling, less [`WAKE_MARGIN_NS`], the peer sees it without a wake-up. A peer that states
+    /// nothing is woken unless the wait mode is spin.
+    fn may_be_blocked(&self, answered: bool, previous_ns: u64) -> bool {
+        match self.peer_polls_ns {
+            None => self.mode != WaitMode::Spin,
+            Some(u64::MAX) => false,
+            Some(polls) => {
+                let since = crate::realtime::now_ns().saturating_sub(previous_ns);
+                !(answered && previous_ns != 0 && since.saturating_add(WAKE_MARGIN_NS) <= polls)
+            }
+        }
+    }
+
+    /// The sends so far that woke the peer through the event.
+    pub fn woken(&self) -> u64 {
+        self.woken.get()
     }
 
     /// After an empty slice: a signal, a dead peer (whose resources are then removed), or none.
@@ -411,6 +470,8 @@ impl<Tx: std::fmt::Debug + ZeroCopySend + Copy + 'static, Rx: std::fmt::Debug + 
                 }
             }
         };
+        // In lock-step the message for k answers the last one sent.
+        self.answered.set(!or_later);
         // A message already there costs no look at the clock.
         if let Some(v) = poll()? {
             return Ok(v);
@@ -535,12 +596,13 @@ impl<Tx: std::fmt::Debug + ZeroCopySend + Copy + 'static, Rx: std::fmt::Debug + 
 impl PlantEndpoint {
     /// Connects as the plant and checks the controller's [`Hello`] against `expected`.
     pub fn connect(prefix: &str, mode: WaitMode, timeouts: Timeouts, expected: &Hello) -> Result<Self, IpcError> {
-        let endpoint = Self::open(prefix, true, mode, timeouts)?;
+        let mut endpoint = Self::open(prefix, true, mode, timeouts)?;
         let HelloPort::Receive(subscriber) = &endpoint.hello else { unreachable!("the plant receives the greeting") };
         let started = Instant::now();
         loop {
             if let Some(sample) = subscriber.receive().map_err(transport)? {
                 sample.check(expected)?;
+                endpoint.peer_polls_ns = Some(sample.polls_after_send_ns);
                 return Ok(endpoint);
             }
             if started.elapsed() > timeouts.peer {
@@ -554,11 +616,13 @@ impl PlantEndpoint {
 }
 
 impl ControllerEndpoint {
-    /// Connects as a controller and greets the plant.
+    /// Connects as a controller and greets the plant, stating how long its waits poll
+    /// ([`WaitMode::polls_after_send_ns`]): its receives take their first look after its sends.
     pub fn connect(prefix: &str, mode: WaitMode, timeouts: Timeouts, hello: &Hello) -> Result<Self, IpcError> {
         let endpoint = Self::open(prefix, false, mode, timeouts)?;
         let HelloPort::Send(publisher) = &endpoint.hello else { unreachable!("a controller sends the greeting") };
-        publisher.send_copy(*hello).map_err(transport)?;
+        let hello = Hello { polls_after_send_ns: mode.polls_after_send_ns(), ..*hello };
+        publisher.send_copy(hello).map_err(transport)?;
         Ok(endpoint)
     }
 }

@@ -98,7 +98,8 @@ pub fn layouts() -> Vec<Layout> {
             sensor_frame_size: u64,
             command_size: u64,
             dt_controller: f64,
-            periods: u64
+            periods: u64,
+            polls_after_send_ns: u64
         }),
     ]
 }
@@ -121,7 +122,7 @@ mod tests {
             [
                 ("SensorFrame", "RubsimSensorFrame", 56, 8, 7),
                 ("ActuatorCommand", "RubsimActuatorCommand", 32, 8, 4),
-                ("Hello", "RubsimHello", 40, 8, 5),
+                ("Hello", "RubsimHello", 48, 8, 6),
             ]
         );
         for t in &l {

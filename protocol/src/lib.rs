@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 
 /// Version of the messages and the sync-log format; a peer or a log of another version is
 /// rejected. Bump on any change of a message's fields or meaning.
-pub const PROTOCOL_VERSION: u32 = 3;
+pub const PROTOCOL_VERSION: u32 = 4;
 
 /// What the rig's sensors read at t_k.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]

@@ -14,7 +14,7 @@ import enum
 
 #: Version of the messages and of the sync log; the plant rejects a greeting of another one
 #: (``protocol::PROTOCOL_VERSION``).
-PROTOCOL_VERSION = 3
+PROTOCOL_VERSION = 4
 
 
 class SensorFrame(ctypes.Structure):
@@ -88,7 +88,10 @@ class ActuatorCommand(ctypes.Structure):
 
 class Hello(ctypes.Structure):
     """The controller's greeting (``protocol::ipc::Hello``): what it speaks and what it was
-    configured for. The plant compares every field with its own (ΔtC bit for bit)."""
+    configured for. The plant compares every field with its own (ΔtC bit for bit) but the last,
+    ``polls_after_send_ns``: how long after sending a command the controller keeps polling for
+    the next frame before it may block [ns] (2⁶⁴ − 1: never; 0: at once), the promise the plant
+    leaves out wake-ups on (docs/protocol.md, "Waking the controller")."""
 
     _fields_ = [
         ("protocol_version", ctypes.c_uint64),
@@ -96,6 +99,7 @@ class Hello(ctypes.Structure):
         ("command_size", ctypes.c_uint64),
         ("dt_controller", ctypes.c_double),
         ("periods", ctypes.c_uint64),
+        ("polls_after_send_ns", ctypes.c_uint64),
     ]
 
     @staticmethod
@@ -105,13 +109,15 @@ class Hello(ctypes.Structure):
 
     @classmethod
     def for_run(cls, dt_controller: float, periods: int) -> "Hello":
-        """The greeting of this package for a run of ``periods`` periods of ``dt_controller`` [s]."""
+        """The greeting of this package for a run of ``periods`` periods of ``dt_controller`` [s],
+        promising no polling (``ControllerEndpoint.connect`` states its wait mode's)."""
         return cls(
             protocol_version=PROTOCOL_VERSION,
             sensor_frame_size=ctypes.sizeof(SensorFrame),
             command_size=ctypes.sizeof(ActuatorCommand),
             dt_controller=dt_controller,
             periods=periods,
+            polls_after_send_ns=0,
         )
 
 

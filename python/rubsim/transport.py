@@ -57,6 +57,12 @@ class WaitMode(enum.Enum):
     HYBRID = "hybrid"
 
 
+def polls_after_send_ns(mode: WaitMode) -> int:
+    """How long a waiter in ``mode`` polls before it may block [ns]
+    (``WaitMode::polls_after_send_ns``): 2⁶⁴ − 1 for spin, 0 for block, the spin budget for hybrid."""
+    return {WaitMode.SPIN: 2**64 - 1, WaitMode.BLOCK: 0, WaitMode.HYBRID: round(SPIN_BUDGET * 1e9)}[mode]
+
+
 class Timeouts:
     """Bounds on waiting [s]: ``peer`` (a peer silent for this long hangs, default 5 s) and
     ``connect`` (the peer must connect within the peer timeout and 5 s more)."""
@@ -252,10 +258,13 @@ class ControllerEndpoint:
 
     @classmethod
     def connect(cls, prefix: str, mode: WaitMode, timeouts: Timeouts, hello: Hello) -> "ControllerEndpoint":
-        """Connects as a controller and greets the plant."""
+        """Connects as a controller and greets the plant, stating how long its waits poll
+        (:func:`polls_after_send_ns`): its receives take their first look after its sends."""
         endpoint = cls(prefix, mode, timeouts)
+        stated = Hello.from_buffer_copy(hello)
+        stated.polls_after_send_ns = polls_after_send_ns(mode)
         try:
-            endpoint._hello.send_copy(hello)
+            endpoint._hello.send_copy(stated)
         except Exception as e:
             endpoint.close()
             raise Transport(e) from e

@@ -6,7 +6,7 @@ import ctypes
 import json
 
 import rubsim
-from rubsim import protocol
+from rubsim import protocol, transport
 from conftest import rubsim as run_rubsim
 
 
@@ -39,7 +39,7 @@ def differences(rust: dict, python: dict) -> list[str]:
 def test_the_payloads_have_the_rust_layouts_and_type_names():
     rust = rust_layouts()
     assert [t["type_name"] for t in rust["types"]] == ["RubsimSensorFrame", "RubsimActuatorCommand", "RubsimHello"]
-    assert [t["size"] for t in rust["types"]] == [56, 32, 40]
+    assert [t["size"] for t in rust["types"]] == [56, 32, 48]
     assert differences(rust, protocol.layouts()) == []
     # What iceoryx2 itself takes as the type name (its get_type_name reads type_name()).
     import iceoryx2
@@ -53,6 +53,9 @@ def test_the_greeting_states_the_rust_sizes_and_version():
     assert hello.protocol_version == rust_layouts()["protocol_version"] == rubsim.PROTOCOL_VERSION
     assert (hello.sensor_frame_size, hello.command_size) == (rust["SensorFrame"]["size"], rust["ActuatorCommand"]["size"])
     assert (hello.dt_controller, hello.periods) == (1e-4, 6000)
+    # It promises no polling until a connect states its wait mode's.
+    assert hello.polls_after_send_ns == 0
+    assert [transport.polls_after_send_ns(m) for m in transport.WaitMode] == [2**64 - 1, 0, 50_000]
 
 
 def test_a_changed_field_is_found():

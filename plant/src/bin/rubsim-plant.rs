@@ -131,6 +131,7 @@ impl ControllerLink for Remote {
             wait_s: w.seconds,
             publish_s: mean(self.published),
             take_s: mean(self.taken),
+            woken_periods: self.endpoint.woken(),
         })
     }
 }
