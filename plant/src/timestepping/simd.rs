@@ -117,7 +117,7 @@ mod avx {
     }
 
     impl Lanes for Avx {
-        // SAFETY: only read inside `with_avx` (the type's doc).
+        // SAFETY: `__m256d` is four f64 in 32 bytes, and every bit pattern of them is one.
         const ZERO: Self = Self(unsafe { std::mem::transmute::<[f64; 4], __m256d>([0.0; 4]) });
 
         #[inline(always)]
