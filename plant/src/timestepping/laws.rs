@@ -105,24 +105,27 @@ impl MoreauJean {
         for (&d, (uf, u)) in self.live.iter().zip(space.u_free.iter_mut().zip(space.u.iter_mut())) {
             (*uf, *u) = (self.u_free[d], self.u[d]);
         }
-        for (r, row) in self.rows.iter().enumerate() {
-            let slot = space.slot(r);
-            zero_lanes(&mut space.rows[slot.clone()]);
-            zero_lanes(&mut space.s_inv_w[slot.clone()]);
+        let width = space.width;
+        let slots = space.rows.chunks_exact_mut(width).zip(space.s_inv_w.chunks_exact_mut(width));
+        for (row, (w, s_inv_w)) in self.rows.iter().zip(slots) {
+            zero_lanes(w);
+            zero_lanes(s_inv_w);
             for (d, c) in row.entries() {
                 let at = self.live_at[d];
-                space.rows[slot.start + at] += c;
-                axpy_lanes(&mut space.s_inv_w[slot.clone()], c, LiveSpace::column(&space.s_inv, space.width, at));
+                w[at] += c;
+                axpy_lanes(s_inv_w, c, LiveSpace::column(&space.s_inv, width, at));
             }
         }
-        for i in 0..m {
-            let w = &space.rows[space.slot(i)];
-            for j in 0..m {
-                self.problem.delassus[i * m + j] = dot_lanes(w, &space.s_inv_w[space.slot(j)]);
+        // Row by row over whole slots: G_ij = w_i · S⁻¹ w_j, b_i, ġ⁻_i.
+        let (rows, s_inv_w) = (space.rows[..m * width].chunks_exact(width), &space.s_inv_w[..m * width]);
+        let p = &mut self.problem;
+        let per_row = p.delassus.chunks_exact_mut(m).zip(p.free_velocity.iter_mut().zip(p.velocity_before.iter_mut()));
+        for ((w, (g_row, (b, before))), &w_tilde) in rows.zip(per_row).zip(&self.rheonomic) {
+            for (g, s_inv_wj) in g_row.iter_mut().zip(s_inv_w.chunks_exact(width)) {
+                *g = dot_lanes(w, s_inv_wj);
             }
-            let w_tilde = self.rheonomic[i];
-            self.problem.free_velocity[i] = dot_lanes(w, &space.u_free) + w_tilde;
-            self.problem.velocity_before[i] = dot_lanes(w, &space.u) + w_tilde;
+            *b = dot_lanes(w, &space.u_free) + w_tilde;
+            *before = dot_lanes(w, &space.u) + w_tilde;
         }
         // Warm start from each link's impulses of its last active step.
         for (&index, law) in self.active_links.iter().zip(&self.laws) {
