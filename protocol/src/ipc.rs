@@ -241,15 +241,53 @@ pub struct Endpoint<
     last_heard_ns: std::cell::Cell<u64>,
     /// The lock-step receives that found nothing at their first look.
     waits: std::cell::Cell<Waits>,
-    /// The peer's [`Hello::polls_after_send_ns`] (the plant's side), `None` for a peer that
-    /// states nothing (the controller's side: the plant's wait is its `--wait`).
-    peer_polls_ns: Option<u64>,
-    /// When the last send began ([`crate::realtime::now_ns`], ns; 0 before the first).
+    /// When a send wakes the peer.
+    wake: Wake,
+    /// When the last send began ([`crate::realtime::now_ns`], ns; 0 before the first), kept
+    /// for [`Wake::UnlessPolling`] only.
     last_send_ns: std::cell::Cell<u64>,
     /// Whether a lock-step receive has taken the peer's answer to the last message sent.
     answered: std::cell::Cell<bool>,
     /// Sends that woke the peer through the event [-].
     woken: std::cell::Cell<u64>,
+}
+
+/// When a send wakes the peer through the event (docs/protocol.md, "Waking the controller").
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Wake {
+    /// Every send: the peer may block at once.
+    Always,
+    /// Never: the peer never blocks.
+    Never,
+    /// Unless the peer, which polls this long [ns] after it has sent, is still polling: the
+    /// send follows the peer's answer to the last one (a lock-step receive took it) and
+    /// publishes more than [`WAKE_MARGIN_NS`] before that polling ends, counted from the start
+    /// of the last send, which the answer came after.
+    UnlessPolling(u64),
+}
+
+impl Wake {
+    /// For a peer that polls `polls_ns` after each send ([`Hello::polls_after_send_ns`]).
+    fn for_polling(polls_ns: u64) -> Self {
+        match polls_ns {
+            0 => Self::Always,
+            u64::MAX => Self::Never,
+            ns => Self::UnlessPolling(ns),
+        }
+    }
+
+    /// Whether a send whose publish completed at `now_ns` wakes the peer, the last send having
+    /// begun at `previous_ns` (0: none) and the peer's answer to it taken (`answered`).
+    fn wakes(self, answered: bool, previous_ns: u64, now_ns: u64) -> bool {
+        match self {
+            Self::Always => true,
+            Self::Never => false,
+            Self::UnlessPolling(polls) => {
+                let since = now_ns.saturating_sub(previous_ns);
+                !(answered && previous_ns != 0 && since.saturating_add(WAKE_MARGIN_NS) <= polls)
+            }
+        }
+    }
 }
 
 /// The lock-step receives ([`Endpoint::receive`]) that had to wait: the peer's message was not
@@ -381,7 +419,8 @@ impl<Tx: std::fmt::Debug + ZeroCopySend + Copy + 'static, Rx: std::fmt::Debug + 
             last_signal_poll,
             last_heard_ns,
             waits: std::cell::Cell::new(Waits::default()),
-            peer_polls_ns: None,
+            // A peer that states nothing (the plant, for a controller) waits as `mode` says.
+            wake: if mode == WaitMode::Spin { Wake::Never } else { Wake::Always },
             last_send_ns: std::cell::Cell::new(0),
             answered: std::cell::Cell::new(false),
             woken: std::cell::Cell::new(0),
@@ -391,31 +430,19 @@ impl<Tx: std::fmt::Debug + ZeroCopySend + Copy + 'static, Rx: std::fmt::Debug + 
     /// Publishes `value` and wakes the peer unless it is still polling (docs/protocol.md,
     /// "Waking the controller").
     pub fn send(&self, value: Tx) -> Result<(), IpcError> {
-        let started = crate::realtime::now_ns();
+        let answered = self.answered.replace(false);
+        // The start of this send, for a peer whose polling the next send is measured against.
+        let started = matches!(self.wake, Wake::UnlessPolling(_)).then(crate::realtime::now_ns);
         self.publisher.send_copy(value).map_err(transport)?;
-        let previous = self.last_send_ns.replace(started);
-        if self.may_be_blocked(self.answered.replace(false), previous) {
+        let (previous, now) = match started {
+            Some(started) => (self.last_send_ns.replace(started), crate::realtime::now_ns()),
+            None => (0, 0),
+        };
+        if self.wake.wakes(answered, previous, now) {
             self.notifier.notify().map_err(transport)?;
             self.woken.set(self.woken.get() + 1);
         }
         Ok(())
-    }
-
-    /// Whether the peer may be blocked on the event when a send has just published, the last
-    /// one having begun at `previous_ns`. A peer that states how long it polls after sending
-    /// answered that last message after it began (`answered`: a lock-step receive took the
-    /// answer), and polls from then on: if this publish came that long before the end of the
-    /// polling, less [`WAKE_MARGIN_NS`], the peer sees it without a wake-up. A peer that states
-    /// nothing is woken unless the wait mode is spin.
-    fn may_be_blocked(&self, answered: bool, previous_ns: u64) -> bool {
-        match self.peer_polls_ns {
-            None => self.mode != WaitMode::Spin,
-            Some(u64::MAX) => false,
-            Some(polls) => {
-                let since = crate::realtime::now_ns().saturating_sub(previous_ns);
-                !(answered && previous_ns != 0 && since.saturating_add(WAKE_MARGIN_NS) <= polls)
-            }
-        }
     }
 
     /// The sends so far that woke the peer through the event.
@@ -602,7 +629,7 @@ impl PlantEndpoint {
         loop {
             if let Some(sample) = subscriber.receive().map_err(transport)? {
                 sample.check(expected)?;
-                endpoint.peer_polls_ns = Some(sample.polls_after_send_ns);
+                endpoint.wake = Wake::for_polling(sample.polls_after_send_ns);
                 return Ok(endpoint);
             }
             if started.elapsed() > timeouts.peer {
@@ -677,4 +704,28 @@ pub fn services_under(prefix: &str) -> Result<Vec<String>, IpcError> {
 /// ([`crate::realtime::pin_to_cpu`] says why a pinning failed).
 pub fn pin_to_cpu(cpu: usize) {
     let _ = crate::realtime::pin_to_cpu(cpu);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_send_within_the_peers_polling_leaves_the_wake_up_out() {
+        let hybrid = Wake::for_polling(WaitMode::Hybrid.polls_after_send_ns());
+        assert_eq!(hybrid, Wake::UnlessPolling(50_000));
+        let t0 = 1_000_000;
+        // The peer answered the send begun at t0 and polls until at least t0 + 50 µs: a publish
+        // done 10 µs before that is seen without a wake-up, one later is woken.
+        assert!(!hybrid.wakes(true, t0, t0 + 8_000));
+        assert!(!hybrid.wakes(true, t0, t0 + 40_000));
+        assert!(hybrid.wakes(true, t0, t0 + 40_001));
+        // A send that follows no answer (a real-time run's), or the first send, is woken.
+        assert!(hybrid.wakes(false, t0, t0 + 8_000));
+        assert!(hybrid.wakes(true, 0, 8_000));
+        // A peer that never blocks is never woken; one that blocks at once, always.
+        let (spin, block) = (WaitMode::Spin.polls_after_send_ns(), WaitMode::Block.polls_after_send_ns());
+        assert!(!Wake::for_polling(spin).wakes(false, 0, t0));
+        assert!(Wake::for_polling(block).wakes(true, t0, t0 + 1));
+    }
 }
