@@ -246,11 +246,14 @@ fn cosim_table() {
     }
 }
 
+/// The shaft meshes of the two scaling tables [elements].
+const MESHES: [usize; 6] = [8, 16, 32, 64, 128, 256];
+
 fn scaling_table() {
     println!("\n## Passive rub per fine step over shaft elements (best of 3)\n");
     println!("| elements | Craig–Bampton DOF | dense ns | modal ns | full FE DOF | dense ns | modal ns |");
     println!("|---|---|---|---|---|---|---|");
-    for elements in [8, 16, 32, 64, 128, 256] {
+    for elements in MESHES {
         let e = format!("shaft.elements={elements}");
         let base = ["unbalance.t_on=0.0", "timing.t_end=30", e.as_str()];
         let [reduced_dense, reduced_modal] = MAPS.map(|map| {
@@ -277,7 +280,7 @@ fn banded_table() {
     println!("\n## The full FE model with Rayleigh damping, passive rub per fine step (best of 3)\n");
     println!("| elements | DOF | half-bandwidth | modal ns | banded ns | default |");
     println!("|---|---|---|---|---|---|");
-    for elements in [8, 16, 32, 64, 128, 256] {
+    for elements in MESHES {
         let e = format!("shaft.elements={elements}");
         let base = ["unbalance.t_on=0.0", "timing.t_end=30", e.as_str()];
         let rig = |map: &str| {
