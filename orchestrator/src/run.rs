@@ -6,7 +6,8 @@ use crate::setup;
 use crate::signals::{self, Interrupted, STOP};
 use controller::{ControllerConfig, ControllerState};
 use plant::metrics::RunMetrics;
-use plant::run::{passive, run_recorded, Computed, RunFailure};
+use plant::record::Writing;
+use plant::run::{passive, run_recorded, Computed, RunFailure, RunFiles};
 use plant::scenario::Scenario;
 
 /// Runs a scenario into `out`, with the controller library called in this process if there is
@@ -21,6 +22,9 @@ pub fn run(
 ) -> anyhow::Result<RunMetrics> {
     signals::check("the run started")?;
     let resolved = setup::resolved(s)?.to_toml();
+    // The runs of a parallel map take a core each; a run alone leaves the writer one to spare.
+    let writing = Writing::beside(crate::parallel::running());
+    let files = RunFiles { out, resolved: &resolved, scenario_file, transport: "in-process", writing };
     let summary = match controller {
         Some(config) => {
             let mut state = ControllerState::default();
@@ -29,9 +33,9 @@ pub fn run(
                 state = next;
                 command
             });
-            run_recorded(s, &resolved, out, scenario_file, "in-process", || Ok(link), &STOP)
+            run_recorded(s, &files, || Ok(link), &STOP)
         }
-        None => run_recorded(s, &resolved, out, scenario_file, "in-process", || Ok(passive()), &STOP),
+        None => run_recorded(s, &files, || Ok(passive()), &STOP),
     };
     match summary {
         Ok(summary) => Ok(summary.metrics),

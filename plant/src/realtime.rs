@@ -10,7 +10,7 @@ use protocol::ActuatorCommand;
 
 use crate::pacing::{MissPolicy, PeriodTiming, Scheduling, TimingRecorder};
 use crate::rig::Rig;
-use crate::run::{publish, record_run, ControllerLink, RunError, RunFailure, Sample};
+use crate::run::{publish, record_run, ControllerLink, Record, RunError, RunFailure, RunFiles};
 
 /// How a real-time run paces and what it does on a miss.
 #[derive(Debug, Clone, PartialEq)]
@@ -81,7 +81,7 @@ pub fn run_realtime<C: DeadlineLink>(
     controller: &mut C,
     options: &RealtimeOptions,
     timing: &mut TimingRecorder,
-    mut record: impl FnMut(&Sample) -> std::io::Result<()>,
+    mut record: impl Record,
 ) -> Result<(), RunError<C::Error>> {
     let dt_controller = rig.dt_controller();
     let start = now_ns() + START_LEAD_NS;
@@ -91,7 +91,7 @@ pub fn run_realtime<C: DeadlineLink>(
         let due = deadline(k);
         wait_for_deadline(due, options.wait);
         let woke = now_ns();
-        let published = publish(rig, k, &applied, controller)?;
+        let published = publish(rig, k, &applied, controller, record.deflection_state())?;
         let period = rig.step_period()?;
         let computed = now_ns();
         let next = deadline(k + 1);
@@ -121,7 +121,7 @@ pub fn run_realtime<C: DeadlineLink>(
             }
             _ => {}
         }
-        record(&published.sample(&period, dt_controller, applied, held)).map_err(RunError::Record)?;
+        record.record(&published.sample(&period, dt_controller, applied, held)).map_err(RunError::Record)?;
     }
     Ok(())
 }
@@ -130,19 +130,16 @@ pub fn run_realtime<C: DeadlineLink>(
 /// timing report into `summary.json`, whatever stopped the run.
 pub fn run_recorded_realtime<C: DeadlineLink>(
     s: &crate::scenario::Scenario,
-    resolved: &str,
-    out: &std::path::Path,
-    scenario_file: &std::path::Path,
-    transport: &str,
+    files: &RunFiles,
     options: &RealtimeOptions,
     connect: impl FnOnce() -> Result<C, C::Error>,
 ) -> Result<crate::record::Summary, RunFailure> {
     let drive = |rig: &mut Rig, link: &mut C, recorder: &mut crate::record::Recorder| {
-        let mut timing = match TimingRecorder::create(&out.join("realtime.csv"), s.timing.dt_controller) {
+        let mut timing = match TimingRecorder::create(&files.out.join("realtime.csv"), s.timing.dt_controller) {
             Ok(t) => t,
             Err(e) => return Some(format!("cannot create realtime.csv: {e}")),
         };
-        let stopped = run_realtime(rig, s.periods(), link, options, &mut timing, |x| recorder.record(x)).err();
+        let stopped = run_realtime(rig, s.periods(), link, options, &mut timing, &mut *recorder).err();
         let error = stopped.map(|e| e.to_string());
         match timing.finish(options.miss_policy, options.wait.name(), options.scheduling.clone()) {
             Ok(report) => {
@@ -152,5 +149,5 @@ pub fn run_recorded_realtime<C: DeadlineLink>(
             Err(e) => error.or(Some(format!("cannot write realtime.csv: {e}"))),
         }
     };
-    record_run(s, resolved, out, scenario_file, transport, connect, drive)
+    record_run(s, files, connect, drive)
 }

@@ -116,22 +116,44 @@ pub(crate) struct Published {
     actuator_force: [f64; 2],
 }
 
-/// B and A at t_k: applies `command`, publishes y_k, and takes what is recorded at t_k.
+/// Where the run loop puts each period's sample: a function of it, or a [`crate::record::Recorder`].
+pub trait Record {
+    /// Takes the sample of period k; an error stops the run.
+    fn record(&mut self, sample: &Sample) -> std::io::Result<()>;
+
+    /// Where to copy the state at t_k ([`Rig::deflection_state`]) if this record evaluates the
+    /// sample's largest deflection itself; the sample then comes with NaN in its place.
+    fn deflection_state(&mut self) -> Option<&mut Vec<f64>> {
+        None
+    }
+}
+
+impl<F: FnMut(&Sample) -> std::io::Result<()>> Record for F {
+    fn record(&mut self, sample: &Sample) -> std::io::Result<()> {
+        self(sample)
+    }
+}
+
+/// B and A at t_k: applies `command`, publishes y_k, and takes what is recorded at t_k; the
+/// largest deflection, or a copy of its state into `deflection_state`.
 pub(crate) fn publish<C: ControllerLink>(
     rig: &mut Rig,
     k: u64,
     command: &ActuatorCommand,
     controller: &mut C,
+    deflection_state: Option<&mut Vec<f64>>,
 ) -> Result<Published, RunError<C::Error>> {
     rig.apply(command);
     let frame = rig.sensor_frame(k);
     controller.publish(&frame).map_err(RunError::Controller)?;
-    Ok(Published {
-        frame,
-        shaft_deflection: rig.largest_deflection(),
-        coil_current: rig.coil_current(),
-        actuator_force: rig.actuator_force(),
-    })
+    let shaft_deflection = match deflection_state {
+        Some(state) => {
+            rig.deflection_state(state);
+            f64::NAN
+        }
+        None => rig.largest_deflection(),
+    };
+    Ok(Published { frame, shaft_deflection, coil_current: rig.coil_current(), actuator_force: rig.actuator_force() })
 }
 
 impl Published {
@@ -179,16 +201,16 @@ pub fn run_closed_loop_until<C: ControllerLink>(
     rig: &mut Rig,
     periods: u64,
     controller: &mut C,
-    mut record: impl FnMut(&Sample) -> std::io::Result<()>,
+    mut record: impl Record,
     stop: &StopRequest,
 ) -> Result<(), RunError<C::Error>> {
     let dt_controller = rig.dt_controller();
     let mut previous = ActuatorCommand::default();
     for k in 0..periods {
-        let published = publish(rig, k, &previous, controller)?;
+        let published = publish(rig, k, &previous, controller, record.deflection_state())?;
         let period = rig.step_period()?;
         previous = controller.collect(k).map_err(RunError::Controller)?;
-        record(&published.sample(&period, dt_controller, previous, false)).map_err(RunError::Record)?;
+        record.record(&published.sample(&period, dt_controller, previous, false)).map_err(RunError::Record)?;
         if let Some(&cause) = stop.get() {
             return Err(RunError::Interrupted(cause));
         }
@@ -239,51 +261,60 @@ pub enum RunFailure {
     },
 }
 
+/// Where a recorded run writes its files and what they say of it.
+#[derive(Debug, Clone, Copy)]
+pub struct RunFiles<'a> {
+    /// The output directory.
+    pub out: &'a std::path::Path,
+    /// The fully resolved scenario text: `out/scenario.toml`, hashed into the log's header.
+    pub resolved: &'a str,
+    /// The scenario file, as `summary.json` names it.
+    pub scenario_file: &'a std::path::Path,
+    /// Where the controller ran: "in-process", or "two-process SERVICE_PREFIX".
+    pub transport: &'a str,
+    /// On which thread the records are written.
+    pub writing: crate::record::Writing,
+}
+
 /// A run from start to end, the one path of the in-process mode and of the `rubsim-plant`
-/// process: builds the rig, creates the run's files in `out` (`resolved` is the fully resolved
-/// scenario text), connects the controller, runs every period and records it, and writes
-/// `summary.json` whatever stopped the run. `transport` names where the controller ran. The
-/// run stops after the period in which `stop` was set (a signal its caller caught).
+/// process: builds the rig, creates the run's `files`, connects the controller, runs every
+/// period and records it, and writes `summary.json` whatever stopped the run. The run stops
+/// after the period in which `stop` was set (a signal its caller caught).
 pub fn run_recorded<C: ControllerLink>(
     s: &crate::scenario::Scenario,
-    resolved: &str,
-    out: &std::path::Path,
-    scenario_file: &std::path::Path,
-    transport: &str,
+    files: &RunFiles,
     connect: impl FnOnce() -> Result<C, C::Error>,
     stop: &StopRequest,
 ) -> Result<crate::record::Summary, RunFailure> {
     let drive = |rig: &mut Rig, link: &mut C, recorder: &mut crate::record::Recorder| {
-        let outcome = run_closed_loop_until(rig, s.periods(), link, |sample| recorder.record(sample), stop);
+        let outcome = run_closed_loop_until(rig, s.periods(), link, &mut *recorder, stop);
         recorder.attach_transport(link.transport());
         outcome.err().map(|e| e.to_string())
     };
-    record_run(s, resolved, out, scenario_file, transport, connect, drive)
+    record_run(s, files, connect, drive)
 }
 
 /// The frame of every recorded run: `drive` runs the periods into the recorder and returns why
 /// it stopped early, if it did.
 pub(crate) fn record_run<C: ControllerLink>(
     s: &crate::scenario::Scenario,
-    resolved: &str,
-    out: &std::path::Path,
-    scenario_file: &std::path::Path,
-    transport: &str,
+    files: &RunFiles,
     connect: impl FnOnce() -> Result<C, C::Error>,
     drive: impl FnOnce(&mut Rig, &mut C, &mut crate::record::Recorder) -> Option<String>,
 ) -> Result<crate::record::Summary, RunFailure> {
+    let out = files.out;
     let dir = || out.display().to_string();
     let mut rig = Rig::from_scenario(s)?;
-    let mut recorder = crate::record::Recorder::create(out, s, resolved)
+    let mut recorder = crate::record::Recorder::create(out, s, files.resolved, files.writing, &rig)
         .map_err(|source| RunFailure::Create { dir: dir(), source })?;
     let error = match connect() {
         Err(e) => Some(e.to_string()),
         Ok(mut link) => drive(&mut rig, &mut link, &mut recorder),
     };
     let summary = recorder
-        .finish(out, s, scenario_file, transport, &rig, error.clone())
+        .finish(out, s, files.scenario_file, files.transport, &rig, error)
         .map_err(|source| RunFailure::Finish { dir: dir(), source })?;
-    match error {
+    match summary.error.clone() {
         None => Ok(summary),
         Some(error) => Err(RunFailure::Stopped { dir: dir(), error, summary: Box::new(summary) }),
     }

@@ -13,8 +13,9 @@ use protocol::ipc::{Hello, IpcError, PlantEndpoint, Timeouts, WaitMode};
 use protocol::{ActuatorCommand, Phase, SensorFrame};
 use rubsim_plant::pacing::{Grant, MissPolicy, Scheduling};
 use rubsim_plant::realtime::{run_recorded_realtime, Answer, DeadlineLink, RealtimeOptions};
+use rubsim_plant::record::Writing;
 use rubsim_plant::record::{Transport, TIMED_EVERY};
-use rubsim_plant::run::{run_recorded, ControllerLink, StopRequest};
+use rubsim_plant::run::{run_recorded, ControllerLink, RunFiles, StopRequest};
 use rubsim_plant::scenario::{Mode, Scenario};
 
 /// The plant process of a two-process co-simulation.
@@ -239,12 +240,16 @@ fn main() -> ExitCode {
         let endpoint = PlantEndpoint::connect(&args.service, mode, timeouts, &expected)?;
         Ok(Remote { endpoint, current_limit, published: (0, Duration::ZERO), taken: (0, Duration::ZERO) })
     };
+    // The plant and its controller take a core each.
+    let writing = Writing::beside(2);
+    let files =
+        RunFiles { out: &args.out, resolved: &resolved, scenario_file: label.as_ref(), transport: &transport, writing };
     let outcome = if args.realtime {
         let options = RealtimeOptions { miss_policy: args.miss, wait: mode, scheduling };
-        run_recorded_realtime(&s, &resolved, &args.out, &label, &transport, &options, connect)
+        run_recorded_realtime(&s, &files, &options, connect)
     } else {
         // iceoryx2 catches SIGINT and SIGTERM here: the transport reports them.
-        run_recorded(&s, &resolved, &args.out, &label, &transport, connect, &StopRequest::new())
+        run_recorded(&s, &files, connect, &StopRequest::new())
     };
     match outcome {
         Ok(_) => ExitCode::SUCCESS,

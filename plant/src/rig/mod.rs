@@ -421,11 +421,42 @@ impl Rig {
         Some((row(u), row(v)))
     }
 
-    /// Largest lateral deflection |r| over the shaft's nodes at the current state [m]: the
-    /// root of the largest u² + v² (the root is monotonic, so that is the largest root; millimetres
-    /// squared cannot overflow, so no `hypot` is needed).
+    /// Largest lateral deflection |r| over the shaft's nodes at the current state [m].
     pub fn largest_deflection(&mut self) -> f64 {
         self.integrator.positions_through(&self.node_translations, &mut self.translations);
-        self.translations.chunks_exact(2).map(|p| p[0] * p[0] + p[1] * p[1]).fold(0.0, f64::max).sqrt()
+        largest(&self.translations)
     }
+
+    /// A copy of the state [`Self::largest_deflection`] reads, for a [`Deflection`] of this rig to
+    /// evaluate elsewhere.
+    pub fn deflection_state(&self, state: &mut Vec<f64>) {
+        self.integrator.position_state(state);
+    }
+
+    /// [`Self::largest_deflection`] as a function of a state copied by [`Self::deflection_state`].
+    pub fn deflection(&self) -> Deflection {
+        Deflection { map: self.node_translations.clone(), translations: vec![0.0; self.translations.len()] }
+    }
+}
+
+/// The largest lateral deflection over the shaft's nodes from a copied state: what the records'
+/// writer evaluates on its own thread, with the same bits as [`Rig::largest_deflection`].
+#[derive(Debug, Clone)]
+pub struct Deflection {
+    map: PositionMap,
+    translations: Vec<f64>,
+}
+
+impl Deflection {
+    /// Largest |r| over the nodes at `state` from [`Rig::deflection_state`] [m].
+    pub fn of(&mut self, state: &[f64]) -> f64 {
+        self.map.evaluate(state, &mut self.translations);
+        largest(&self.translations)
+    }
+}
+
+/// The root of the largest u² + v² over translations (u, v) (the root is monotonic, so that is
+/// the largest root; millimetres squared cannot overflow, so no `hypot` is needed) [m].
+fn largest(translations: &[f64]) -> f64 {
+    translations.chunks_exact(2).map(|p| p[0] * p[0] + p[1] * p[1]).fold(0.0, f64::max).sqrt()
 }

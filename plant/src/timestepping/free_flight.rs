@@ -4,7 +4,7 @@
 
 use nalgebra::{Complex, DMatrix, DVector};
 
-use super::kernels::{add_terms_finite, dot, dot2, gemv_acc, Rotation};
+use super::kernels::{add_terms_finite, dot, dot2, Rotation};
 use super::modal::ModalForm;
 use crate::linalg::axpy;
 
@@ -255,9 +255,9 @@ impl ModalBlock {
         rows_matrix(&rows.iter().map(Vec::as_slice).collect::<Vec<_>>(), self.state.len())
     }
 
-    /// y += R w for output rows R from [`Self::compose`].
-    pub fn apply(&self, rows: &DMatrix<f64>, y: &mut [f64]) {
-        gemv_acc(y, rows, &self.state);
+    /// The modal coordinates w, interleaved (ξ_k, η_k): what rows from [`Self::compose`] read.
+    pub fn coordinates(&self) -> &[f64] {
+        &self.state
     }
 
     /// u of the read DOFs into the full vector (two at a time in one pass over the modes).
