@@ -12,6 +12,7 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+use plant::record::Writing;
 use plant::rig::Rig;
 use plant::run::{passive, run_closed_loop, Computed};
 use plant::scenario::Scenario;
@@ -220,6 +221,23 @@ fn rubsim_wall(extra: &[&str]) -> (f64, Option<plant::record::Transport>) {
     (best, transport)
 }
 
+/// The active reference run in this process with its records written on the run's thread, as
+/// a plant in two processes on a 2-core machine writes them: wall s, best of 3.
+fn inline_wall() -> f64 {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/active-500rpm.toml");
+    let s = rubsim_orchestrator::setup::load(&file, &[]).expect("the active reference");
+    let out = std::env::temp_dir().join(format!("rubsim-bench-inline-{}", std::process::id()));
+    let best = (0..3)
+        .map(|_| {
+            let config = rubsim_orchestrator::setup::controller_config(&s).expect("controller");
+            rubsim_orchestrator::run::run_writing(&s, config, &file, &out, Writing::Inline).expect("run");
+            plant::record::Summary::read(&out).expect("summary").performance.wall_s
+        })
+        .fold(f64::INFINITY, f64::min);
+    let _ = std::fs::remove_dir_all(&out);
+    best
+}
+
 fn cosim_table() {
     println!("\n## The active reference run (8 s simulated), best of 3\n");
     println!(
@@ -230,13 +248,20 @@ fn cosim_table() {
     println!("| in process, dense map | {dense:.3} | {:.2} | | | | |", 8.0 / dense);
     let (inside, _) = rubsim_wall(&["--in-process"]);
     println!("| in process, modal | {inside:.3} | {:.2} | | | | |", 8.0 / inside);
+    let alone = inline_wall();
+    println!(
+        "| in process, modal, records on the run's thread | {alone:.3} | {:.2} (× {:.3} of in process) | | | | |",
+        8.0 / alone,
+        alone / inside
+    );
     for wait in ["hybrid", "spin", "block"] {
         let (apart, transport) = rubsim_wall(&["--wait", wait]);
         let t = transport.expect("a two-process run reports its transport");
         println!(
-            "| two processes, modal, {wait} | {apart:.3} | {:.2} (× {:.3} of in process) | {} of 80 000, {:.3} | {:.2} | {:.2} | {} |",
+            "| two processes, modal, {wait} | {apart:.3} | {:.2} (× {:.3} of in process, × {:.3} of it with the records on its thread) | {} of 80 000, {:.3} | {:.2} | {:.2} | {} |",
             8.0 / apart,
             apart / inside,
+            apart / alone,
             t.waited_periods,
             t.wait_s,
             t.publish_s * 1e6,

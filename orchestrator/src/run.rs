@@ -20,10 +20,20 @@ pub fn run(
     scenario_file: &Path,
     out: &Path,
 ) -> anyhow::Result<RunMetrics> {
+    // The runs of a parallel map take a core each; a run alone leaves the writer one to spare.
+    run_writing(s, controller, scenario_file, out, Writing::beside(crate::parallel::running()))
+}
+
+/// [`run`] with its records written as `writing` says (the benchmark compares the two).
+pub fn run_writing(
+    s: &Scenario,
+    controller: Option<ControllerConfig>,
+    scenario_file: &Path,
+    out: &Path,
+    writing: Writing,
+) -> anyhow::Result<RunMetrics> {
     signals::check("the run started")?;
     let resolved = setup::resolved(s)?.to_toml();
-    // The runs of a parallel map take a core each; a run alone leaves the writer one to spare.
-    let writing = Writing::beside(crate::parallel::running());
     let files = RunFiles { out, resolved: &resolved, scenario_file, transport: "in-process", writing };
     let summary = match controller {
         Some(config) => {
