@@ -91,12 +91,13 @@ impl DelassusProblem {
         self.unsure.resize(rows, false);
     }
 
-    /// ξ_i = b_i + Σ_j G_ij Λ_j, summed in j order.
-    #[inline]
-    fn xi(&self, i: usize) -> f64 {
-        let row = &self.delassus[i * self.rows..(i + 1) * self.rows];
+    /// ξ_i = b_i + Σ_j G_ij Λ_j, summed in j order, over `m` rows.
+    #[inline(always)]
+    fn xi(&self, m: impl Rows, i: usize) -> f64 {
+        let m = m.get();
+        let (row, impulse) = (&self.delassus[i * m..(i + 1) * m], &self.impulse[..m]);
         let mut s = self.free_velocity[i];
-        for (g, l) in row.iter().zip(&self.impulse) {
+        for (g, l) in row.iter().zip(impulse) {
             s += g * l;
         }
         s
@@ -104,7 +105,25 @@ impl DelassusProblem {
 
     /// Solves for Λ; returns the number of iterations.
     pub fn solve(&mut self, laws: &[ActiveLaw], dt: f64, p: &SolverParameters) -> Result<usize, NotConverged> {
-        let m = self.rows;
+        // The rig's problems have one to four rows: their loops unrolled, the same operations.
+        match self.rows {
+            1 => self.solve_in(Fixed::<1>, laws, dt, p),
+            2 => self.solve_in(Fixed::<2>, laws, dt, p),
+            3 => self.solve_in(Fixed::<3>, laws, dt, p),
+            4 => self.solve_in(Fixed::<4>, laws, dt, p),
+            m => self.solve_in(m, laws, dt, p),
+        }
+    }
+
+    #[inline(always)]
+    fn solve_in(
+        &mut self,
+        rows: impl Rows,
+        laws: &[ActiveLaw],
+        dt: f64,
+        p: &SolverParameters,
+    ) -> Result<usize, NotConverged> {
+        let m = rows.get();
         for i in 0..m {
             let row = &self.delassus[i * m..(i + 1) * m];
             let diag = row[i];
@@ -121,30 +140,30 @@ impl DelassusProblem {
                 let i = law.first_row;
                 match law.law {
                     SetValuedLaw::UnilateralFriction { mu, .. } => {
-                        let xi_n = self.xi(i) + self.restitution[i] * self.velocity_before[i];
+                        let xi_n = self.xi(rows, i) + self.restitution[i] * self.velocity_before[i];
                         self.impulse[i] = prox_normal(self.impulse[i] - self.r[i] * xi_n);
-                        let xi_t = self.xi(i + 1);
+                        let xi_t = self.xi(rows, i + 1);
                         let limit = mu * self.impulse[i];
                         self.impulse[i + 1] = prox_friction(self.impulse[i + 1] - self.r[i + 1] * xi_t, limit);
                     }
                     SetValuedLaw::Unilateral { .. } => {
-                        let xi_n = self.xi(i) + self.restitution[i] * self.velocity_before[i];
+                        let xi_n = self.xi(rows, i) + self.restitution[i] * self.velocity_before[i];
                         self.impulse[i] = prox_normal(self.impulse[i] - self.r[i] * xi_n);
                     }
                     SetValuedLaw::BilateralFriction { force_limit } => {
-                        let xi_t = self.xi(i);
+                        let xi_t = self.xi(rows, i);
                         self.impulse[i] = prox_friction(self.impulse[i] - self.r[i] * xi_t, force_limit * dt);
                     }
                 }
             }
-            match self.first_violated(laws, dt, p) {
+            match self.first_violated(rows, laws, dt, p) {
                 None => return Ok(iteration),
                 Some(k) if iteration == p.max_iterations => {
                     let i = laws[k].first_row;
                     return Err(NotConverged {
                         law: k,
                         iterations: iteration,
-                        velocity: self.xi(i),
+                        velocity: self.xi(rows, i),
                         impulse: self.impulse[i],
                     });
                 }
@@ -161,25 +180,50 @@ impl DelassusProblem {
         Ok(p.max_iterations)
     }
 
-    fn first_violated(&self, laws: &[ActiveLaw], dt: f64, p: &SolverParameters) -> Option<usize> {
+    #[inline(always)]
+    fn first_violated(&self, rows: impl Rows, laws: &[ActiveLaw], dt: f64, p: &SolverParameters) -> Option<usize> {
         let (gd, la) = (p.velocity_tolerance, p.impulse_tolerance);
         laws.iter().position(|law| {
             let i = law.first_row;
             match law.law {
                 SetValuedLaw::UnilateralFriction { mu, .. } => {
-                    let xi_n = self.xi(i) + self.restitution[i] * self.velocity_before[i];
+                    let xi_n = self.xi(rows, i) + self.restitution[i] * self.velocity_before[i];
                     !normal_fulfilled(xi_n, self.impulse[i], gd, la)
-                        || !friction_fulfilled(self.xi(i + 1), self.impulse[i + 1], mu * self.impulse[i], gd, la)
+                        || !friction_fulfilled(self.xi(rows, i + 1), self.impulse[i + 1], mu * self.impulse[i], gd, la)
                 }
                 SetValuedLaw::Unilateral { .. } => {
-                    let xi_n = self.xi(i) + self.restitution[i] * self.velocity_before[i];
+                    let xi_n = self.xi(rows, i) + self.restitution[i] * self.velocity_before[i];
                     !normal_fulfilled(xi_n, self.impulse[i], gd, la)
                 }
                 SetValuedLaw::BilateralFriction { force_limit } => {
-                    !friction_fulfilled(self.xi(i), self.impulse[i], force_limit * dt, gd, la)
+                    !friction_fulfilled(self.xi(rows, i), self.impulse[i], force_limit * dt, gd, la)
                 }
             }
         })
+    }
+}
+
+/// The number of rows of a problem: a constant the compiler unrolls the loops over, or one known
+/// at run time.
+trait Rows: Copy {
+    fn get(self) -> usize;
+}
+
+/// M rows, known at compile time.
+#[derive(Clone, Copy)]
+struct Fixed<const M: usize>;
+
+impl<const M: usize> Rows for Fixed<M> {
+    #[inline(always)]
+    fn get(self) -> usize {
+        M
+    }
+}
+
+impl Rows for usize {
+    #[inline(always)]
+    fn get(self) -> usize {
+        self
     }
 }
 
@@ -201,8 +245,8 @@ mod tests {
         let mut p = problem(&[2.0, 0.1, 0.1, 3.0], &[-1.0, 0.1]);
         let law = SetValuedLaw::UnilateralFriction { mu: 1.0, restitution: 0.0 };
         p.solve(&[ActiveLaw { law, first_row: 0 }], 1e-3, &SolverParameters::default()).unwrap();
-        let xi_n = p.xi(0);
-        let xi_t = p.xi(1);
+        let xi_n = p.xi(2, 0);
+        let xi_t = p.xi(2, 1);
         assert!(xi_n.abs() < 1e-10 && xi_t.abs() < 1e-10);
         // Sticking is the linear solve G Λ = −b: Λ = (3.01, −0.3)/5.99.
         let det = 2.0 * 3.0 - 0.1 * 0.1;
@@ -235,5 +279,35 @@ mod tests {
         let params = SolverParameters { max_iterations: 1, r_factor: 0.1, ..Default::default() };
         let err = p.solve(&[ActiveLaw { law, first_row: 0 }], 1e-3, &params).unwrap_err();
         assert_eq!(err.iterations, 1);
+    }
+
+    proptest::proptest! {
+        /// The unrolled solves of one to four rows take the same steps as the loop over a row
+        /// count known at run time: the same iterations and the same bits of Λ, for a normal
+        /// law with friction and bilateral friction rows on a diagonally dominant G.
+        #[test]
+        fn the_unrolled_solves_give_the_loops_bits(
+            m in 1usize..=4,
+            g in proptest::collection::vec(-1.0f64..1.0, 16),
+            b in proptest::collection::vec(-1.0f64..1.0, 4),
+            warm in proptest::collection::vec(0.0f64..0.1, 4),
+        ) {
+            let mut delassus: Vec<f64> = (0..m * m).map(|k| g[k] * 0.2).collect();
+            for i in 0..m {
+                delassus[i * m + i] = 2.0 + g[i].abs();
+            }
+            let friction = SetValuedLaw::UnilateralFriction { mu: 0.3, restitution: 0.0 };
+            let mut laws = if m >= 2 { vec![ActiveLaw { law: friction, first_row: 0 }] } else { Vec::new() };
+            let guided = SetValuedLaw::BilateralFriction { force_limit: 50.0 };
+            laws.extend((laws.len() * 2..m).map(|first_row| ActiveLaw { law: guided, first_row }));
+            let solved = [true, false].map(|unrolled| {
+                let mut p = problem(&delassus, &b[..m]);
+                p.impulse.copy_from_slice(&warm[..m]);
+                let parameters = SolverParameters::default();
+                let iterations = if unrolled { p.solve(&laws, 1e-3, &parameters) } else { p.solve_in(m, &laws, 1e-3, &parameters) };
+                (iterations.map_err(|e| e.iterations), p.impulse.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+            });
+            proptest::prop_assert_eq!(&solved[0], &solved[1]);
+        }
     }
 }
