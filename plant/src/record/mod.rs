@@ -2,7 +2,8 @@
 //! `scenario.toml` beside them, and `summary.json` at the end. Both records are flushed together
 //! every [`FLUSH_BYTES`] or [`FLUSH_INTERVAL`], and whenever the run stops: an error, a signal
 //! the run handles, the end. Only a kill the process cannot see (SIGKILL) loses the last
-//! interval (docs/protocol.md "Run directories").
+//! interval (docs/protocol.md "Run directories"). They are written on the run's thread or, where
+//! the machine has a core to spare, on a writer thread of their own ([`Writing`]).
 
 use std::fs::File;
 use std::io::Write;
@@ -179,7 +180,7 @@ impl Recorder {
         std::fs::create_dir_all(dir)?;
         write_file(&dir.join("scenario.toml"), resolved.as_bytes())?;
         Ok(Self {
-            writer: Writer::new(Records::create(dir, s, resolved)?, writing, rig.deflection())?,
+            writer: Writer::new(Records::create(dir, s, resolved)?, writing, rig)?,
             started: Instant::now(),
             realtime: None,
             transport: None,

@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use super::files::Records;
 use super::CLOCK_PERIODS;
-use crate::rig::Deflection;
+use crate::rig::{Deflection, Rig};
 use crate::run::Sample;
 
 /// Samples the run's thread hands over at once [-]: one wake-up of the writer for this many
@@ -105,11 +105,12 @@ impl Batch {
 
 impl Writer {
     /// Writes `records` as `writing` says; a background writer evaluates the samples' largest
-    /// deflection with `deflection`.
-    pub(super) fn new(mut records: Records, writing: Writing, mut deflection: Deflection) -> std::io::Result<Self> {
+    /// deflection as `rig` does.
+    pub(super) fn new(mut records: Records, writing: Writing, rig: &Rig) -> std::io::Result<Self> {
         if writing == Writing::Inline {
             return Ok(Self { records: Some(records), background: None });
         }
+        let mut deflection = rig.deflection();
         let interval = records.interval / 2;
         records.interval = interval;
         // Two batches in flight at most: a writer behind holds the run back, memory stays bounded.
@@ -204,7 +205,6 @@ impl Background {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rig::Rig;
     use crate::scenario::Scenario;
 
     /// A background writer leaves the same bytes as the run's own thread: over several batches,
@@ -220,7 +220,7 @@ mod tests {
             let dir = base.join(format!("{writing:?}"));
             std::fs::create_dir_all(&dir).unwrap();
             let mut rig = Rig::from_scenario(&s).unwrap();
-            let mut writer = Writer::new(Records::create(&dir, &s, "").unwrap(), writing, rig.deflection()).unwrap();
+            let mut writer = Writer::new(Records::create(&dir, &s, "").unwrap(), writing, &rig).unwrap();
             assert_eq!(writer.background.is_some(), writing == Writing::Background);
             for k in 0..periods {
                 let shaft_deflection = match writer.deflection_state() {
