@@ -73,8 +73,8 @@ pub trait Link: std::fmt::Debug + Send {
     /// so the stepper keeps them physical (docs/numerics.md, "Free flight in modal coordinates").
     fn dofs(&self) -> Vec<usize>;
 
-    /// Only the gap at these positions (`None`: an always-active law); a cheap test before
-    /// [`Link::constraint`], which the stepper calls for closed links only.
+    /// Only the gap at these positions (`None` at every position: an always-active law); a cheap
+    /// test before [`Link::constraint`], which the stepper calls for closed links only.
     fn gap(&self, input: &LinkInput) -> Option<f64> {
         self.constraint(input).gap
     }

@@ -161,14 +161,15 @@ impl MoreauJean {
     }
 
     /// Which links a projection of each link moves: `couples[a * links + b]` when M⁻¹ couples
-    /// a DOF of link a to a DOF of link b (b ≠ a).
+    /// a DOF of link a to a DOF of unilateral link b (b ≠ a).
     pub(super) fn projection_couples(&self) -> Vec<bool> {
         let dofs: Vec<Vec<usize>> = self.links.iter().map(|l| l.dofs()).collect();
         let k = dofs.len();
         let mut couples = vec![false; k * k];
         for a in 0..k {
             for b in (0..k).filter(|&b| b != a) {
-                couples[a * k + b] = dofs[a].iter().any(|&i| dofs[b].iter().any(|&j| self.mass_inv[(j, i)] != 0.0));
+                couples[a * k + b] = self.unilateral[b]
+                    && dofs[a].iter().any(|&i| dofs[b].iter().any(|&j| self.mass_inv[(j, i)] != 0.0));
             }
         }
         couples
@@ -182,7 +183,7 @@ impl MoreauJean {
     pub(super) fn project(&mut self, omega: f64) {
         let k = self.links.len();
         let mut projected = false;
-        self.unchecked.fill(true);
+        self.unchecked.copy_from_slice(&self.unilateral);
         for _sweep in 0..3 {
             let mut any = false;
             for (a, link) in self.links.iter().enumerate() {

@@ -9,7 +9,7 @@ use std::cell::OnceCell;
 
 use nalgebra::DMatrix;
 
-use crate::contact::{ActiveLaw, DelassusProblem, Link, SparseRow};
+use crate::contact::{ActiveLaw, DelassusProblem, Link, LinkInput, SparseRow};
 use crate::linalg::axpy;
 use crate::spin::SpinSchedule;
 use kernels::gemv_acc;
@@ -144,6 +144,8 @@ pub struct MoreauJean {
     projection_couples: Vec<bool>,
     /// Per link: its gap is to be looked at in the projection's current sweep.
     unchecked: Vec<bool>,
+    /// Per link: it has a gap (a unilateral law), the only kind the projection looks at.
+    unilateral: Vec<bool>,
     /// Amplitudes (column, value) of the excitation columns acting in the step.
     inputs: Vec<(usize, f64)>,
     problem: DelassusProblem,
@@ -248,6 +250,7 @@ impl MoreauJean {
             rheonomic: Vec::with_capacity(max_rows),
             projection_couples: Vec::new(),
             unchecked: vec![true; links.len()],
+            unilateral: links.iter().map(|l| l.gap(&LinkInput { q: &vec![0.0; n], spin: 0.0 }).is_some()).collect(),
             inputs: Vec::with_capacity(ops_columns),
             problem,
             links,
