@@ -9,6 +9,7 @@ use protocol::realtime::{now_ns, sleep_until_ns};
 use protocol::ActuatorCommand;
 
 use crate::pacing::{MissPolicy, PeriodTiming, Scheduling, TimingRecorder};
+use crate::record::Writing;
 use crate::rig::Rig;
 use crate::run::{publish, record_run, ControllerLink, Record, RunError, RunFailure, RunFiles};
 
@@ -149,5 +150,6 @@ pub fn run_recorded_realtime<C: DeadlineLink>(
             Err(e) => error.or(Some(format!("cannot write realtime.csv: {e}"))),
         }
     };
-    record_run(s, files, connect, drive)
+    // The paced thread keeps its records: a writer thread would inherit its real-time priority.
+    record_run(s, &RunFiles { writing: Writing::Inline, ..*files }, connect, drive)
 }

@@ -198,7 +198,8 @@ impl Recorder {
     }
 
     /// Records one period in both files, which are flushed together once [`FLUSH_BYTES`] of rows
-    /// wait or [`FLUSH_INTERVAL`] has passed: the log is never behind the time series.
+    /// wait or about [`FLUSH_INTERVAL`] has passed (half of it on each side of a background
+    /// writer): the log is never behind the time series.
     pub fn record(&mut self, sample: &Sample) -> std::io::Result<()> {
         self.writer.record(sample)
     }

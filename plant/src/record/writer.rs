@@ -61,8 +61,9 @@ struct Background {
     periods: u64,
     /// When the last batch was handed over.
     sent: Instant,
-    /// Longest wall time a sample waits here: half the flush interval, the writer's flushes
-    /// the other half, so that a kill loses no more than on the run's thread.
+    /// Longest wall time a sample waits here, looked at every [`CLOCK_PERIODS`]th period: half
+    /// the flush interval, the writer's flushes the other half, so that a kill loses about the
+    /// interval, as on the run's thread (plus a few dozen periods and the batches in flight).
     interval: std::time::Duration,
 }
 
@@ -167,7 +168,7 @@ impl Writer {
     /// The records with every sample written, and the first error in writing them.
     pub(super) fn finish(mut self) -> (Records, std::io::Result<()>) {
         let written = self.stop();
-        (self.records.expect("stop brings the records back"), written)
+        (self.records.take().expect("stop brings the records back"), written)
     }
 
     /// Joins the writer thread, if there is one, after its last batch: the records come back here.
@@ -180,6 +181,21 @@ impl Writer {
         let (records, written) = b.join();
         self.records = Some(records);
         written
+    }
+}
+
+/// A writer dropped without [`Writer::finish`] (the run's thread unwinding from a panic) still
+/// writes the samples it was given, as the buffers of an inline one flush as they are dropped.
+impl Drop for Writer {
+    fn drop(&mut self) {
+        if let Some(mut b) = self.background.take() {
+            if !b.batch.samples.is_empty() {
+                b.hand_over();
+            }
+            drop(b.full);
+            // The records flush as they drop on the writer's thread; a panic there stays there.
+            let _ = b.thread.join();
+        }
     }
 }
 
@@ -246,5 +262,26 @@ mod tests {
         assert!(files[0][0].len() > 2 * crate::record::FLUSH_BYTES);
         assert!(!String::from_utf8_lossy(&files[1][0]).contains("NaN"));
         assert!(files[0] == files[1], "the background writer's files differ");
+    }
+
+    /// A background writer dropped without `finish` (the run's thread unwinding from a panic)
+    /// writes every sample it was given, the last batch's too, as an inline one flushes its
+    /// buffers when it drops.
+    #[test]
+    fn a_dropped_background_writer_writes_what_it_was_given() {
+        let s = Scenario::from_toml("", "dropped", &[]).unwrap();
+        let dir = std::env::temp_dir().join(format!("rubsim-writer-dropped-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let rig = Rig::from_scenario(&s).unwrap();
+        let mut writer = Writer::new(Records::create(&dir, &s, "").unwrap(), Writing::Background, &rig).unwrap();
+        let periods = BATCH as u64 + 50;
+        for k in 0..periods {
+            let frame = protocol::SensorFrame { k, t: k as f64 * 1e-4, ..Default::default() };
+            writer.record(&Sample { frame, ..Default::default() }).unwrap();
+        }
+        drop(writer);
+        let rows = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap().lines().count() - 1;
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(rows as u64, periods);
     }
 }
