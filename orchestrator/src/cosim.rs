@@ -232,6 +232,8 @@ pub fn run_two_process(
     let mut plant_args =
         vec!["--scenario".to_string(), scenario_path.display().to_string(), "--out".into(), out.display().to_string()];
     plant_args.extend(["--label".into(), scenario_file.display().to_string()]);
+    // A plant and its controller for each co-simulation the caller's maps run at once.
+    plant_args.extend(["--cores-taken".into(), (2 * rubsim_orchestrator::parallel::running()).to_string()]);
     plant_args.extend(common(plant_cpu));
     plant_args.extend(options.plant_args.iter().cloned());
     let mut controller_args = vec!["--params".to_string(), params.display().to_string()];

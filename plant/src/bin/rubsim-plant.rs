@@ -54,6 +54,10 @@ struct Args {
     /// Real-time: lock the process's memory (mlockall) if the system permits.
     #[arg(long, requires = "realtime")]
     mlock: bool,
+    /// Cores this plant, its controller and the caller's other runs keep busy: the records go
+    /// to a writer thread of their own only on a machine with more.
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..))]
+    cores_taken: u32,
 }
 
 /// A command the plant refuses.
@@ -240,8 +244,7 @@ fn main() -> ExitCode {
         let endpoint = PlantEndpoint::connect(&args.service, mode, timeouts, &expected)?;
         Ok(Remote { endpoint, current_limit, published: (0, Duration::ZERO), taken: (0, Duration::ZERO) })
     };
-    // The plant and its controller take a core each.
-    let writing = Writing::beside(2);
+    let writing = Writing::beside(args.cores_taken as usize);
     let files =
         RunFiles { out: &args.out, resolved: &resolved, scenario_file: label.as_ref(), transport: &transport, writing };
     let outcome = if args.realtime {
