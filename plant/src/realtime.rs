@@ -11,7 +11,7 @@ use protocol::ActuatorCommand;
 use crate::pacing::{MissPolicy, PeriodTiming, Scheduling, TimingRecorder};
 use crate::record::Writing;
 use crate::rig::Rig;
-use crate::run::{publish, record_run, ControllerLink, Record, RunError, RunFailure, RunFiles};
+use crate::run::{publish, record_run, ControllerLink, RunError, RunFailure, RunFiles, Sample};
 
 /// How a real-time run paces and what it does on a miss.
 #[derive(Debug, Clone, PartialEq)]
@@ -82,7 +82,7 @@ pub fn run_realtime<C: DeadlineLink>(
     controller: &mut C,
     options: &RealtimeOptions,
     timing: &mut TimingRecorder,
-    mut record: impl Record,
+    mut record: impl FnMut(&Sample) -> std::io::Result<()>,
 ) -> Result<(), RunError<C::Error>> {
     let dt_controller = rig.dt_controller();
     let start = now_ns() + START_LEAD_NS;
@@ -92,7 +92,7 @@ pub fn run_realtime<C: DeadlineLink>(
         let due = deadline(k);
         wait_for_deadline(due, options.wait);
         let woke = now_ns();
-        let published = publish(rig, k, &applied, controller, record.deflection_state())?;
+        let published = publish(rig, k, &applied, controller, None)?;
         let period = rig.step_period()?;
         let computed = now_ns();
         let next = deadline(k + 1);
@@ -122,7 +122,7 @@ pub fn run_realtime<C: DeadlineLink>(
             }
             _ => {}
         }
-        record.record(&published.sample(&period, dt_controller, applied, held)).map_err(RunError::Record)?;
+        record(&published.sample(&period, dt_controller, applied, held)).map_err(RunError::Record)?;
     }
     Ok(())
 }
@@ -140,7 +140,7 @@ pub fn run_recorded_realtime<C: DeadlineLink>(
             Ok(t) => t,
             Err(e) => return Some(format!("cannot create realtime.csv: {e}")),
         };
-        let stopped = run_realtime(rig, s.periods(), link, options, &mut timing, &mut *recorder).err();
+        let stopped = run_realtime(rig, s.periods(), link, options, &mut timing, |x| recorder.record(x)).err();
         let error = stopped.map(|e| e.to_string());
         match timing.finish(options.miss_policy, options.wait.name(), options.scheduling.clone()) {
             Ok(report) => {

@@ -13,8 +13,7 @@ use protocol::ipc::{Hello, IpcError, PlantEndpoint, Timeouts, WaitMode};
 use protocol::{ActuatorCommand, Phase, SensorFrame};
 use rubsim_plant::pacing::{Grant, MissPolicy, Scheduling};
 use rubsim_plant::realtime::{run_recorded_realtime, Answer, DeadlineLink, RealtimeOptions};
-use rubsim_plant::record::Writing;
-use rubsim_plant::record::{Transport, TIMED_EVERY};
+use rubsim_plant::record::{Transport, Writing, TIMED_EVERY};
 use rubsim_plant::run::{run_recorded, ControllerLink, RunFiles, StopRequest};
 use rubsim_plant::scenario::{Mode, Scenario};
 

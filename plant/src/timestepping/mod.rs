@@ -219,6 +219,8 @@ impl MoreauJean {
         let mut problem = DelassusProblem::default();
         problem.reset(max_rows);
         let p = dense.len();
+        let at_rest = LinkInput { q: &vec![0.0; n], spin: 0.0 };
+        let unilateral = links.iter().map(|l| l.gap(&at_rest).is_some()).collect();
         let mut integrator = Self {
             params,
             excitations,
@@ -250,7 +252,7 @@ impl MoreauJean {
             rheonomic: Vec::with_capacity(max_rows),
             projection_couples: Vec::new(),
             unchecked: vec![true; links.len()],
-            unilateral: links.iter().map(|l| l.gap(&LinkInput { q: &vec![0.0; n], spin: 0.0 }).is_some()).collect(),
+            unilateral,
             inputs: Vec::with_capacity(ops_columns),
             problem,
             links,
