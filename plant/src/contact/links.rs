@@ -78,6 +78,12 @@ pub trait Link: std::fmt::Debug + Send {
     fn gap(&self, input: &LinkInput) -> Option<f64> {
         self.constraint(input).gap
     }
+
+    /// (w_N, g0) when the gap is g_N = w_N · q + g0 at every position, with [`Link::gap`]
+    /// computing exactly that (`w_N.dot(q) + g0`): the stepper then evaluates it in line.
+    fn linear_gap(&self) -> Option<(SparseRow, f64)> {
+        None
+    }
 }
 
 /// The rotor's aux disc (radius R) inside the ring (radius R + δ0), docs/model.md.
@@ -185,6 +191,10 @@ impl Link for LinearContact {
 
     fn gap(&self, input: &LinkInput) -> Option<f64> {
         Some(self.normal.dot(input.q) + self.gap_offset)
+    }
+
+    fn linear_gap(&self) -> Option<(SparseRow, f64)> {
+        Some((self.normal, self.gap_offset))
     }
 
     fn constraint(&self, input: &LinkInput) -> Constraint {

@@ -4,6 +4,7 @@
 //! their position in `MoreauJean::live` and padded with zeros to whole lanes of four
 //! ([`LiveSpace`]), so that S⁻¹ w, G = Wᵀ S⁻¹ W and b are lane-wide products.
 
+use super::gaps::{Gap, LinkSet};
 use super::kernels::{axpy_lanes, dot_lanes, zero_lanes};
 use super::{LinkImpulse, MoreauJean, StepError};
 use crate::contact::{ActiveLaw, LinkInput};
@@ -80,8 +81,8 @@ impl MoreauJean {
         self.rows.clear();
         self.rheonomic.clear();
         let input = LinkInput { q: &self.qu[..n], spin: omega };
-        for (index, link) in self.links.iter().enumerate() {
-            if link.gap(&input).is_some_and(|g| g > self.params.gap_tolerance) {
+        for (index, (link, gap)) in self.links.iter().zip(&self.gaps).enumerate() {
+            if gap.at(link.as_ref(), &input).is_some_and(|g| g > self.params.gap_tolerance) {
                 self.results[index] = LinkImpulse::default();
                 continue;
             }
@@ -160,38 +161,34 @@ impl MoreauJean {
         Ok(())
     }
 
-    /// Which links a projection of each link moves: `couples[a * links + b]` when M⁻¹ couples
-    /// a DOF of link a to a DOF of unilateral link b (b ≠ a).
-    pub(super) fn projection_couples(&self) -> Vec<bool> {
+    /// Which links a projection of each link moves: per link a, the unilateral links b ≠ a to
+    /// whose DOFs M⁻¹ couples a DOF of a.
+    pub(super) fn projection_couples(&self) -> Vec<LinkSet> {
         let dofs: Vec<Vec<usize>> = self.links.iter().map(|l| l.dofs()).collect();
         let k = dofs.len();
-        let mut couples = vec![false; k * k];
-        for a in 0..k {
-            for b in (0..k).filter(|&b| b != a) {
-                couples[a * k + b] = self.unilateral[b]
-                    && dofs[a].iter().any(|&i| dofs[b].iter().any(|&j| self.mass_inv[(j, i)] != 0.0));
-            }
-        }
-        couples
+        let couples = |a: usize, b: usize| {
+            b != a
+                && self.gaps[b] != Gap::Never
+                && dofs[a].iter().any(|&i| dofs[b].iter().any(|&j| self.mass_inv[(j, i)] != 0.0))
+        };
+        (0..k).map(|a| LinkSet::from_fn(k, |b| couples(a, b))).collect()
     }
 
     /// Mass-weighted projection of every penetrated unilateral link: Δq = −g M⁻¹w / (wᵀM⁻¹w),
-    /// in up to three sweeps. A sweep looks again only at the links whose DOFs a projection has
-    /// moved since they were last looked at. A link is not looked at again for its own
-    /// projection: that is exact to first order, its residual O(|Δq|²/δ0) (docs/numerics.md,
-    /// "Drift projection").
+    /// in up to three sweeps over the links in index order. A sweep looks again only at the
+    /// links whose DOFs a projection has moved since they were last looked at. A link is not
+    /// looked at again for its own projection: that is exact to first order, its residual
+    /// O(|Δq|²/δ0) (docs/numerics.md, "Drift projection").
     pub(super) fn project(&mut self, omega: f64) {
-        let k = self.links.len();
         let mut projected = false;
-        self.unchecked.copy_from_slice(&self.unilateral);
+        let mut unchecked = self.unilateral;
         for _sweep in 0..3 {
             let mut any = false;
-            for (a, link) in self.links.iter().enumerate() {
-                if !std::mem::take(&mut self.unchecked[a]) {
-                    continue;
-                }
-                let input = LinkInput { q: &self.q, spin: omega };
-                let Some(gap) = link.gap(&input).filter(|&g| g < 0.0) else {
+            let mut from = 0;
+            while let Some(a) = unchecked.take_from(from) {
+                from = a + 1;
+                let (link, input) = (self.links[a].as_ref(), LinkInput { q: &self.q, spin: omega });
+                let Some(gap) = self.gaps[a].at(link, &input).filter(|&g| g < 0.0) else {
                     continue;
                 };
                 let w = link.constraint(&input).rows[0];
@@ -210,9 +207,7 @@ impl MoreauJean {
                 for b in &mut self.modal {
                     b.shift(w.entries().map(|(d, coeff)| (d, scale * coeff)));
                 }
-                for (b, &moved) in self.projection_couples[a * k..(a + 1) * k].iter().enumerate() {
-                    self.unchecked[b] |= moved;
-                }
+                unchecked.insert_all(self.projection_couples[a]);
                 any = true;
             }
             if !any {

@@ -16,6 +16,7 @@ use kernels::gemv_acc;
 
 mod banded;
 mod free_flight;
+mod gaps;
 mod kernels;
 mod laws;
 mod modal;
@@ -27,6 +28,8 @@ mod system;
 use banded::BandedStep;
 use free_flight::ModalBlock;
 pub use free_flight::{FreeFlight, BANDED_MIN_DOFS, MODAL_MAX_DOFS, MODAL_MIN_DOFS};
+pub use gaps::MAX_LINKS;
+use gaps::{Gap, LinkSet};
 use laws::LiveSpace;
 use operators::{banded_operators, banded_step, build_operators, modal_blocks, modal_candidates, Operators};
 pub use parameters::{Statistics, StepError, TimeSteppingParameters};
@@ -140,12 +143,12 @@ pub struct MoreauJean {
     laws: Vec<ActiveLaw>,
     rows: Vec<SparseRow>,
     rheonomic: Vec<f64>,
-    /// Links × links: whether projecting the first moves DOFs the second reads.
-    projection_couples: Vec<bool>,
-    /// Per link: its gap is to be looked at in the projection's current sweep.
-    unchecked: Vec<bool>,
-    /// Per link: it has a gap (a unilateral law), the only kind the projection looks at.
-    unilateral: Vec<bool>,
+    /// Per link: the unilateral links whose DOFs projecting it moves.
+    projection_couples: Vec<LinkSet>,
+    /// Per link: how its gap is evaluated.
+    gaps: Vec<Gap>,
+    /// The links with a gap (unilateral laws), the only kind the projection looks at.
+    unilateral: LinkSet,
     /// Amplitudes (column, value) of the excitation columns acting in the step.
     inputs: Vec<(usize, f64)>,
     problem: DelassusProblem,
@@ -178,6 +181,9 @@ impl MoreauJean {
         force_dofs: &[usize],
     ) -> Result<Self, StepError> {
         let n = system.dofs();
+        if links.len() > MAX_LINKS {
+            return Err(StepError::TooManyLinks { links: links.len() });
+        }
         let mass_inv = system.mass.clone().cholesky().ok_or(StepError::MassNotDefinite)?.inverse();
         let (dt, omega) = (params.dt, spin.omega(0.5 * params.dt));
         let mut read: Vec<usize> = links.iter().flat_map(|l| l.dofs()).chain(force_dofs.iter().copied()).collect();
@@ -220,7 +226,8 @@ impl MoreauJean {
         problem.reset(max_rows);
         let p = dense.len();
         let at_rest = LinkInput { q: &vec![0.0; n], spin: 0.0 };
-        let unilateral = links.iter().map(|l| l.gap(&at_rest).is_some()).collect();
+        let gaps: Vec<Gap> = links.iter().map(|l| Gap::of(l.as_ref(), &at_rest)).collect();
+        let unilateral = LinkSet::from_fn(links.len(), |a| gaps[a] != Gap::Never);
         let mut integrator = Self {
             params,
             excitations,
@@ -251,7 +258,7 @@ impl MoreauJean {
             rows: Vec::with_capacity(max_rows),
             rheonomic: Vec::with_capacity(max_rows),
             projection_couples: Vec::new(),
-            unchecked: vec![true; links.len()],
+            gaps,
             unilateral,
             inputs: Vec::with_capacity(ops_columns),
             problem,

@@ -68,6 +68,12 @@ pub enum StepError {
     /// The mass matrix M is not positive definite (no Cholesky factor) when the integrator is built.
     #[error("the mass matrix is not positive definite")]
     MassNotDefinite,
+    /// More links than an integrator takes.
+    #[error("{links} links, more than the integrator takes ({max})", max = super::MAX_LINKS)]
+    TooManyLinks {
+        /// Links given [-].
+        links: usize,
+    },
     /// A step left a position or velocity that is NaN or infinite.
     #[error("the state is not finite at t = {time} s (step {step})")]
     NotFinite {
