@@ -65,3 +65,27 @@ pub fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
         *yi += a * xi;
     }
 }
+
+/// A count (rows, lanes): a constant the compiler unrolls the loops over ([`Fixed`]), or one
+/// known at run time (`usize`). Code generic over it does the same operations for either.
+pub(crate) trait Count: Copy {
+    fn get(self) -> usize;
+}
+
+/// N, known at compile time.
+#[derive(Clone, Copy)]
+pub(crate) struct Fixed<const N: usize>;
+
+impl<const N: usize> Count for Fixed<N> {
+    #[inline(always)]
+    fn get(self) -> usize {
+        N
+    }
+}
+
+impl Count for usize {
+    #[inline(always)]
+    fn get(self) -> usize {
+        self
+    }
+}

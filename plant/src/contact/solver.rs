@@ -1,6 +1,8 @@
 //! Fixed-point iteration on prox functions, Gauss–Seidel over the laws (MBSim's
 //! `FixedPointSingle`, docs/numerics.md, step 4), on the Delassus problem ξ = b + G Λ.
 
+use crate::linalg::{Count, Fixed};
+
 use super::laws::{friction_fulfilled, normal_fulfilled, prox_friction, prox_normal, SetValuedLaw};
 
 /// Tolerances and iteration limits of the prox solver.
@@ -93,7 +95,7 @@ impl DelassusProblem {
 
     /// ξ_i = b_i + Σ_j G_ij Λ_j, summed in j order, over `m` rows.
     #[inline(always)]
-    fn xi(&self, m: impl Rows, i: usize) -> f64 {
+    fn xi(&self, m: impl Count, i: usize) -> f64 {
         let m = m.get();
         let (row, impulse) = (&self.delassus[i * m..(i + 1) * m], &self.impulse[..m]);
         let mut s = self.free_velocity[i];
@@ -118,7 +120,7 @@ impl DelassusProblem {
     #[inline(always)]
     fn solve_in(
         &mut self,
-        rows: impl Rows,
+        rows: impl Count,
         laws: &[ActiveLaw],
         dt: f64,
         p: &SolverParameters,
@@ -181,7 +183,7 @@ impl DelassusProblem {
     }
 
     #[inline(always)]
-    fn first_violated(&self, rows: impl Rows, laws: &[ActiveLaw], dt: f64, p: &SolverParameters) -> Option<usize> {
+    fn first_violated(&self, rows: impl Count, laws: &[ActiveLaw], dt: f64, p: &SolverParameters) -> Option<usize> {
         let (gd, la) = (p.velocity_tolerance, p.impulse_tolerance);
         laws.iter().position(|law| {
             let i = law.first_row;
@@ -200,30 +202,6 @@ impl DelassusProblem {
                 }
             }
         })
-    }
-}
-
-/// The number of rows of a problem: a constant the compiler unrolls the loops over, or one known
-/// at run time.
-trait Rows: Copy {
-    fn get(self) -> usize;
-}
-
-/// M rows, known at compile time.
-#[derive(Clone, Copy)]
-struct Fixed<const M: usize>;
-
-impl<const M: usize> Rows for Fixed<M> {
-    #[inline(always)]
-    fn get(self) -> usize {
-        M
-    }
-}
-
-impl Rows for usize {
-    #[inline(always)]
-    fn get(self) -> usize {
-        self
     }
 }
 

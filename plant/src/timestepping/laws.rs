@@ -7,7 +7,8 @@
 use super::gaps::{Gap, LinkSet};
 use super::kernels::{axpy_lanes, dot_lanes, zero_lanes};
 use super::{LinkImpulse, MoreauJean, StepError};
-use crate::contact::{ActiveLaw, LinkInput};
+use crate::contact::{ActiveLaw, DelassusProblem, LinkInput, SparseRow};
+use crate::linalg::{Count, Fixed};
 
 /// Buffers over the live DOFs, each `width` long: the live DOFs rounded up to four.
 #[derive(Debug, Clone, Default)]
@@ -47,15 +48,77 @@ impl LiveSpace {
         }
     }
 
-    /// Column `at` of a matrix over the live DOFs.
-    fn column(matrix: &[f64], width: usize, at: usize) -> &[f64] {
-        &matrix[at * width..(at + 1) * width]
+    /// w and S⁻¹ w of each of m rows in its slot, then row by row over whole slots
+    /// G_ij = w_i · S⁻¹ w_j, b_i = w_i · u_free + w̃_i and ġ⁻_i = w_i · u_n + w̃_i, the slots
+    /// `lanes` lanes of four (`width`). The same operations for any counts; with constants the
+    /// loops unroll and the slices' bounds are known.
+    #[inline(always)]
+    fn assemble(&mut self, m: impl Count, lanes: impl Count, rows: Rows, live_at: &[usize], p: &mut DelassusProblem) {
+        let (m, width) = (m.get(), 4 * lanes.get());
+        let slot = |r| slot(r, width);
+        let (w_slots, s_inv_w_slots) = (&mut self.rows[..m * width], &mut self.s_inv_w[..m * width]);
+        for (r, row) in rows.w[..m].iter().enumerate() {
+            let (w, s_inv_w) = (&mut w_slots[slot(r)], &mut s_inv_w_slots[slot(r)]);
+            zero_lanes(w);
+            zero_lanes(s_inv_w);
+            for (d, c) in row.entries() {
+                let at = live_at[d];
+                w[at] += c;
+                axpy_lanes(s_inv_w, c, &self.s_inv[slot(at)]);
+            }
+        }
+        let (u_free, u) = (&self.u_free[..width], &self.u[..width]);
+        let (delassus, b, before) = (&mut p.delassus[..m * m], &mut p.free_velocity[..m], &mut p.velocity_before[..m]);
+        for i in 0..m {
+            let w = &w_slots[slot(i)];
+            for j in 0..m {
+                delassus[i * m + j] = dot_lanes(w, &s_inv_w_slots[slot(j)]);
+            }
+            b[i] = dot_lanes(w, u_free) + rows.rheonomic[i];
+            before[i] = dot_lanes(w, u) + rows.rheonomic[i];
+        }
     }
 
-    /// Row `r`'s slot in `rows` or `s_inv_w`.
-    fn slot(&self, r: usize) -> std::ops::Range<usize> {
-        r * self.width..(r + 1) * self.width
+    /// u_free ← u_free + Σ Λ_r S⁻¹ w_r and `impulse` ← Σ Λ_r w_r over the rows with Λ_r ≠ 0, in
+    /// row order, over `lanes` lanes of four (constant in the rig's case).
+    #[inline(always)]
+    fn add_responses(&mut self, lanes: impl Count, impulse: &[f64]) {
+        let width = 4 * lanes.get();
+        let (u_free, total) = (&mut self.u_free[..width], &mut self.impulse[..width]);
+        zero_lanes(total);
+        for (r, &lambda) in impulse.iter().enumerate() {
+            if lambda != 0.0 {
+                axpy_lanes(u_free, lambda, &self.s_inv_w[slot(r, width)]);
+                axpy_lanes(total, lambda, &self.rows[slot(r, width)]);
+            }
+        }
     }
+
+    /// M⁻¹ w on the live DOFs into `m_inv_w`, and wᵀ M⁻¹ w, over `lanes` lanes of four.
+    #[inline(always)]
+    fn mass_response(&mut self, lanes: impl Count, w: &SparseRow, live_at: &[usize]) -> f64 {
+        let width = 4 * lanes.get();
+        let m_inv_w = &mut self.m_inv_w[..width];
+        zero_lanes(m_inv_w);
+        for (d, coeff) in w.entries() {
+            let at = live_at[d];
+            axpy_lanes(m_inv_w, coeff, &self.mass_inv[slot(at, width)]);
+        }
+        w.entries().fold(0.0, |s, (d, c)| s + c * m_inv_w[live_at[d]])
+    }
+}
+
+/// Slot `r` of vectors `width` long laid end to end: a row's w or S⁻¹ w, a live DOF's column.
+#[inline(always)]
+fn slot(r: usize, width: usize) -> std::ops::Range<usize> {
+    r * width..(r + 1) * width
+}
+
+/// The active rows: W's rows and their rheonomic terms w̃ [m/s].
+#[derive(Clone, Copy)]
+struct Rows<'a> {
+    w: &'a [SparseRow],
+    rheonomic: &'a [f64],
 }
 
 impl MoreauJean {
@@ -101,32 +164,17 @@ impl MoreauJean {
         }
         self.stats.steps_with_laws += 1;
         self.problem.reset(m);
-        // w, S⁻¹ w of each row on the live DOFs, then G and b.
-        let space = &mut self.space;
-        for (&d, (uf, u)) in self.live.iter().zip(space.u_free.iter_mut().zip(space.u.iter_mut())) {
+        for (&d, (uf, u)) in self.live.iter().zip(self.space.u_free.iter_mut().zip(self.space.u.iter_mut())) {
             (*uf, *u) = (self.u_free[d], self.u[d]);
         }
-        let width = space.width;
-        let slots = space.rows.chunks_exact_mut(width).zip(space.s_inv_w.chunks_exact_mut(width));
-        for (row, (w, s_inv_w)) in self.rows.iter().zip(slots) {
-            zero_lanes(w);
-            zero_lanes(s_inv_w);
-            for (d, c) in row.entries() {
-                let at = self.live_at[d];
-                w[at] += c;
-                axpy_lanes(s_inv_w, c, LiveSpace::column(&space.s_inv, width, at));
-            }
-        }
-        // Row by row over whole slots: G_ij = w_i · S⁻¹ w_j, b_i, ġ⁻_i.
-        let (rows, s_inv_w) = (space.rows[..m * width].chunks_exact(width), &space.s_inv_w[..m * width]);
-        let p = &mut self.problem;
-        let per_row = p.delassus.chunks_exact_mut(m).zip(p.free_velocity.iter_mut().zip(p.velocity_before.iter_mut()));
-        for ((w, (g_row, (b, before))), &w_tilde) in rows.zip(per_row).zip(&self.rheonomic) {
-            for (g, s_inv_wj) in g_row.iter_mut().zip(s_inv_w.chunks_exact(width)) {
-                *g = dot_lanes(w, s_inv_wj);
-            }
-            *b = dot_lanes(w, &space.u_free) + w_tilde;
-            *before = dot_lanes(w, &space.u) + w_tilde;
+        let (rows, live_at, p) = (Rows { w: &self.rows, rheonomic: &self.rheonomic }, &self.live_at, &mut self.problem);
+        // The rig's problems (one lane, one to four rows) with their counts constants.
+        match (m, self.space.width) {
+            (1, 4) => self.space.assemble(Fixed::<1>, Fixed::<1>, rows, live_at, p),
+            (2, 4) => self.space.assemble(Fixed::<2>, Fixed::<1>, rows, live_at, p),
+            (3, 4) => self.space.assemble(Fixed::<3>, Fixed::<1>, rows, live_at, p),
+            (4, 4) => self.space.assemble(Fixed::<4>, Fixed::<1>, rows, live_at, p),
+            (m, width) => self.space.assemble(m, width / 4, rows, live_at, p),
         }
         // Warm start from each link's impulses of its last active step.
         for (&index, law) in self.active_links.iter().zip(&self.laws) {
@@ -192,14 +240,11 @@ impl MoreauJean {
                     continue;
                 };
                 let w = link.constraint(&input).rows[0];
-                // M⁻¹ w on the live DOFs.
                 let space = &mut self.space;
-                zero_lanes(&mut space.m_inv_w);
-                for (d, coeff) in w.entries() {
-                    let column = LiveSpace::column(&space.mass_inv, space.width, self.live_at[d]);
-                    axpy_lanes(&mut space.m_inv_w, coeff, column);
-                }
-                let weight = w.entries().fold(0.0, |s, (d, c)| s + c * space.m_inv_w[self.live_at[d]]);
+                let weight = match space.width {
+                    4 => space.mass_response(Fixed::<1>, &w, &self.live_at),
+                    width => space.mass_response(width / 4, &w, &self.live_at),
+                };
                 let scale = -gap / weight;
                 for (&i, &x) in self.live.iter().zip(&space.m_inv_w) {
                     self.q[i] += scale * x;
@@ -230,18 +275,97 @@ impl MoreauJean {
             }
             return;
         }
-        zero_lanes(&mut space.impulse);
-        for r in 0..self.rows.len() {
-            let lambda = self.problem.impulse[r];
-            if lambda != 0.0 {
-                let slot = space.slot(r);
-                axpy_lanes(&mut space.u_free, lambda, &space.s_inv_w[slot.clone()]);
-                axpy_lanes(&mut space.impulse, lambda, &space.rows[slot]);
-            }
+        let impulse = &self.problem.impulse[..self.rows.len()];
+        match space.width {
+            4 => space.add_responses(Fixed::<1>, impulse),
+            width => space.add_responses(width / 4, impulse),
         }
         for (at, &i) in self.live.iter().enumerate() {
             self.u[i] = space.u_free[at];
             self.generalised_impulse[i] = space.impulse[at];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Bits of every vector the live-space kernels write.
+    fn written(space: &LiveSpace, p: &DelassusProblem) -> Vec<u64> {
+        let vectors = [&space.rows, &space.s_inv_w, &space.u_free, &space.impulse, &space.m_inv_w];
+        let problem = [&p.delassus, &p.free_velocity, &p.velocity_before];
+        vectors.into_iter().chain(problem).flat_map(|v| v.iter().map(|x| x.to_bits())).collect()
+    }
+
+    proptest! {
+        /// The live-space kernels with their counts constants (one lane, one to four rows, the
+        /// rig's dispatch in `solve_laws`, `apply_impulses` and `project`) write the bits of the
+        /// same kernels over counts known at run time: rows of up to four entries on four live
+        /// DOFs in any order, G, b, ġ⁻, the impulses' responses and a projection's M⁻¹ w.
+        #[test]
+        fn the_unrolled_kernels_give_the_loops_bits(
+            m in 1usize..=4,
+            matrices in proptest::collection::vec(-1.0f64..1.0, 32),
+            vectors in proptest::collection::vec(-1.0f64..1.0, 12),
+            entries in proptest::collection::vec(proptest::collection::vec((0..4usize, -1.0f64..1.0), 1..=4), 4),
+            lambda in proptest::collection::vec(prop_oneof![Just(0.0), -1.0f64..1.0], 4),
+        ) {
+            let rows: Vec<SparseRow> = entries[..m].iter().map(|e| SparseRow::new(e)).collect();
+            let live_at = [2, 0, 3, 1];
+            let written_by = |unrolled: bool| {
+                let mut space = LiveSpace::new(4, 4);
+                space.s_inv.copy_from_slice(&matrices[..16]);
+                space.mass_inv.copy_from_slice(&matrices[16..]);
+                space.u_free.copy_from_slice(&vectors[..4]);
+                space.u.copy_from_slice(&vectors[4..8]);
+                let mut p = DelassusProblem::default();
+                p.reset(m);
+                let active = Rows { w: &rows, rheonomic: &vectors[8..8 + m] };
+                let weight = if unrolled {
+                    match m {
+                        1 => space.assemble(Fixed::<1>, Fixed::<1>, active, &live_at, &mut p),
+                        2 => space.assemble(Fixed::<2>, Fixed::<1>, active, &live_at, &mut p),
+                        3 => space.assemble(Fixed::<3>, Fixed::<1>, active, &live_at, &mut p),
+                        _ => space.assemble(Fixed::<4>, Fixed::<1>, active, &live_at, &mut p),
+                    }
+                    space.add_responses(Fixed::<1>, &lambda[..m]);
+                    space.mass_response(Fixed::<1>, &rows[0], &live_at)
+                } else {
+                    space.assemble(m, 1, active, &live_at, &mut p);
+                    space.add_responses(1, &lambda[..m]);
+                    space.mass_response(1, &rows[0], &live_at)
+                };
+                let mut bits = written(&space, &p);
+                bits.push(weight.to_bits());
+                bits
+            };
+            prop_assert_eq!(written_by(true), written_by(false));
+            // G against scalar loops in the documented order: S⁻¹ w summed entry by entry from
+            // zero, each dot as (p0 + p1) + (p2 + p3) over the live positions.
+            let dense = |row: &SparseRow, matrix: &[f64]| {
+                let mut v = [0.0; 4];
+                for (d, c) in row.entries() {
+                    for (k, x) in v.iter_mut().enumerate() {
+                        *x += c * matrix[4 * live_at[d] + k];
+                    }
+                }
+                v
+            };
+            let identity: Vec<f64> = (0..16).map(|k| if k % 5 == 0 { 1.0 } else { 0.0 }).collect();
+            let dot = |a: [f64; 4], b: [f64; 4]| (a[0] * b[0] + a[1] * b[1]) + (a[2] * b[2] + a[3] * b[3]);
+            let mut space = LiveSpace::new(4, 4);
+            space.s_inv.copy_from_slice(&matrices[..16]);
+            let mut p = DelassusProblem::default();
+            p.reset(m);
+            space.assemble(m, 1, Rows { w: &rows, rheonomic: &vectors[8..8 + m] }, &live_at, &mut p);
+            for i in 0..m {
+                for j in 0..m {
+                    let (w, s_inv_w) = (dense(&rows[i], &identity), dense(&rows[j], &matrices[..16]));
+                    prop_assert_eq!(p.delassus[i * m + j].to_bits(), dot(w, s_inv_w).to_bits(), "G[{}, {}]", i, j);
+                }
+            }
         }
     }
 }
