@@ -241,24 +241,27 @@ fn inline_wall() -> f64 {
 fn cosim_table() {
     println!("\n## The active reference run (8 s simulated), best of 3\n");
     println!(
-        "| mode | wall s | real-time factor | periods the plant waited for u_k, s | publish y_k µs | take u_k µs | periods it woke the controller |"
+        "| mode | wall s | real-time factor | periods the plant waited for u_k, s | publish y_k µs | take u_k µs | periods it woke the controller | transport bound s (wall / bound) |"
     );
-    println!("|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|");
     let (dense, _) = rubsim_wall(&["--in-process", "--set", MAPS[0]]);
-    println!("| in process, dense map | {dense:.3} | {:.2} | | | | |", 8.0 / dense);
+    println!("| in process, dense map | {dense:.3} | {:.2} | | | | | |", 8.0 / dense);
     let (inside, _) = rubsim_wall(&["--in-process"]);
-    println!("| in process, modal | {inside:.3} | {:.2} | | | | |", 8.0 / inside);
+    println!("| in process, modal | {inside:.3} | {:.2} | | | | | |", 8.0 / inside);
     let alone = inline_wall();
     println!(
-        "| in process, modal, records on the run's thread | {alone:.3} | {:.2} (× {:.3} of in process) | | | | |",
+        "| in process, modal, records on the run's thread | {alone:.3} | {:.2} (× {:.3} of in process) | | | | | |",
         8.0 / alone,
         alone / inside
     );
     for wait in ["hybrid", "spin", "block"] {
         let (apart, transport) = rubsim_wall(&["--wait", wait]);
         let t = transport.expect("a two-process run reports its transport");
+        // What the plant cannot leave out: its work placed as two processes place it here, and
+        // its own publish and take in each period (each side's wait for the other excluded).
+        let bound = alone + PERIODS as f64 * (t.publish_s + t.take_s);
         println!(
-            "| two processes, modal, {wait} | {apart:.3} | {:.2} (× {:.3} of in process, × {:.3} of it with the records on its thread) | {} of 80 000, {:.3} | {:.2} | {:.2} | {} |",
+            "| two processes, modal, {wait} | {apart:.3} | {:.2} (× {:.3} of in process, × {:.3} of it with the records on its thread) | {} of 80 000, {:.3} | {:.2} | {:.2} | {} | {bound:.3} (× {:.3}) |",
             8.0 / apart,
             apart / inside,
             apart / alone,
@@ -266,10 +269,14 @@ fn cosim_table() {
             t.wait_s,
             t.publish_s * 1e6,
             t.take_s * 1e6,
-            t.woken_periods
+            t.woken_periods,
+            apart / bound
         );
     }
 }
+
+/// Control periods of the active reference run (8 s at ΔtC = 1e-4 s) [-].
+const PERIODS: u64 = 80_000;
 
 /// The shaft meshes of the two scaling tables [elements].
 const MESHES: [usize; 6] = [8, 16, 32, 64, 128, 256];
