@@ -313,7 +313,10 @@ impl ModalBlock {
     pub fn take_impulses(&mut self, impulse: &mut [f64]) {
         for &d in &self.read_list {
             let p = std::mem::take(&mut impulse[d]);
-            if let Some(i) = self.impulse.iter().position(|(e, _)| *e == d).filter(|_| p != 0.0) {
+            if p == 0.0 {
+                continue;
+            }
+            if let Some(i) = self.impulse.iter().position(|(e, _)| *e == d) {
                 self.pending.push((Response::Impulse(i), p));
             }
         }

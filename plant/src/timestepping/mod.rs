@@ -522,37 +522,51 @@ impl MoreauJean {
     /// banded step where there is one); Λ w + Σ a_k e_k on the modal blocks.
     fn free_flight(&mut self) {
         let (n, p) = (self.q.len(), self.dense.len());
-        // With modal blocks the dense DOFs are a subset: their (q_M, u_n) gathered in order.
-        let gathered = !self.modal.is_empty();
-        if gathered {
-            for (j, &d) in self.dense.iter().enumerate() {
-                self.dense_qu[j] = self.qu[d];
-                self.dense_qu[p + j] = self.qu[n + d];
-            }
-        }
         match (&mut self.banded, &self.dense_map) {
             (Some(banded), _) => {
-                let (q_m, u) = if gathered { self.dense_qu.split_at(p) } else { self.qu.split_at(n) };
+                // With modal blocks the dense DOFs are a subset: their (q_M, u_n) gathered in order.
+                let (q_m, u) = if self.modal.is_empty() {
+                    self.qu.split_at(n)
+                } else {
+                    for (j, &d) in self.dense.iter().enumerate() {
+                        self.dense_qu[j] = self.qu[d];
+                        self.dense_qu[p + j] = self.qu[n + d];
+                    }
+                    self.dense_qu.split_at(p)
+                };
                 banded.increment(q_m, u, &mut self.dense_u_free);
                 for (j, &d) in self.dense.iter().enumerate() {
                     self.u_free[d] = self.u[d] + self.dense_u_free[j];
                 }
+                self.dense_inputs();
             }
             (None, None) => {
                 self.u_free.copy_from_slice(&self.u);
                 let map = self.ops.free_map.as_ref().expect("the dense operators without a banded step");
                 gemv_acc(&mut self.u_free, map, &self.qu);
+                self.dense_inputs();
             }
             (None, Some(map)) => {
+                // Each dense DOF's row of the map over the (q_M, u_n) it reads, in column order,
+                // then its excitation terms in their order: the bits of the product over the
+                // gathered vector and of the axpys after it, without the gather, the copies or
+                // a call (the ring's two axes: 8 products).
                 for (j, &d) in self.dense.iter().enumerate() {
-                    self.dense_u_free[j] = self.u[d];
-                }
-                gemv_acc(&mut self.dense_u_free, map, &self.dense_qu);
-                for (j, &d) in self.dense.iter().enumerate() {
-                    self.u_free[d] = self.dense_u_free[j];
+                    let row = |s, (i, &e): (usize, &usize)| s + map[(j, i)] * self.qu[e];
+                    let from_q = self.dense.iter().enumerate().fold(self.u[d], row);
+                    let row = |s, (i, &e): (usize, &usize)| s + map[(j, p + i)] * self.qu[n + e];
+                    let from_u = self.dense.iter().enumerate().fold(from_q, row);
+                    self.u_free[d] = self.inputs.iter().fold(from_u, |s, &(k, a)| s + a * self.dense_input[k][j]);
                 }
             }
         }
+        for b in &mut self.modal {
+            b.advance(&self.inputs);
+        }
+    }
+
+    /// Adds each excitation column's Δt S⁻¹ b a_k to the dense DOFs' u_free, column by column.
+    fn dense_inputs(&mut self) {
         for &(k, amplitude) in &self.inputs {
             if self.modal.is_empty() {
                 axpy(&mut self.u_free, amplitude, self.ops.input_response[k].as_slice());
@@ -561,9 +575,6 @@ impl MoreauJean {
                     self.u_free[d] += amplitude * self.dense_input[k][j];
                 }
             }
-        }
-        for b in &mut self.modal {
-            b.advance(&self.inputs);
         }
     }
 
