@@ -115,9 +115,9 @@ pub struct MoreauJean {
     modal: Vec<ModalBlock>,
     /// DOFs outside modal blocks, ascending.
     dense: Vec<usize>,
-    /// The free-flight map of the dense DOFs alone (p × 2p), when there are modal blocks and
-    /// the dense DOFs are not banded.
-    dense_map: Option<DMatrix<f64>>,
+    /// The free-flight map of the dense DOFs alone (p × 2p, row after row: the row of each
+    /// dense DOF in `dense` order), when there are modal blocks and the dense DOFs are not banded.
+    dense_map: Option<Vec<f64>>,
     /// The banded free flight of the dense DOFs, in `dense` order, when they are banded.
     banded: Option<BandedStep>,
     /// Δt S⁻¹ b of each excitation column on the dense DOFs, in `dense` order.
@@ -212,10 +212,8 @@ impl MoreauJean {
         };
         let dense_map = match (&ops.free_map, modal.is_empty(), &banded) {
             (Some(map), false, None) => {
-                let p = dense.len();
-                Some(DMatrix::from_fn(p, 2 * p, |i, j| {
-                    map[(dense[i], if j < p { dense[j] } else { n + dense[j - p] })]
-                }))
+                let columns: Vec<usize> = dense.iter().copied().chain(dense.iter().map(|&d| n + d)).collect();
+                Some(dense.iter().flat_map(|&d| columns.iter().map(move |&c| map[(d, c)])).collect())
             }
             _ => None,
         };
@@ -452,9 +450,10 @@ impl MoreauJean {
         }
         self.full.take();
         // 1. Midpoint positions of the live DOFs (their q_n, u_n are physical).
+        let ((q_m, u_m), (q, u)) = (self.qu.split_at_mut(n), (&self.q[..n], &self.u[..n]));
         for &i in &self.live {
-            self.qu[i] = self.q[i] + 0.5 * dt * self.u[i];
-            self.qu[n + i] = self.u[i];
+            q_m[i] = q[i] + 0.5 * dt * u[i];
+            u_m[i] = u[i];
         }
         // 2. Free velocities with the linear forces implicit.
         self.excitation_inputs(t_m, omega);
@@ -476,8 +475,9 @@ impl MoreauJean {
         for b in &mut self.modal {
             b.take_impulses(&mut self.generalised_impulse);
         }
+        let (q, q_m, u) = (&mut self.q[..n], &self.qu[..n], &self.u[..n]);
         for &i in &self.live {
-            self.q[i] = self.qu[i] + 0.5 * dt * self.u[i];
+            q[i] = q_m[i] + 0.5 * dt * u[i];
         }
         // 6. Drift projection onto g_N ≥ 0.
         if self.params.projection {
@@ -485,7 +485,9 @@ impl MoreauJean {
         }
         self.step += 1;
         self.stats.steps += 1;
-        let mut finite = self.live.iter().all(|&i| self.q[i].is_finite() && self.u[i].is_finite());
+        // Σ 0·x stays zero unless some x is NaN or infinite: one test, not one per entry.
+        let (q, u) = (&self.q[..n], &self.u[..n]);
+        let mut finite = self.live.iter().fold(0.0, |s, &i| s + 0.0 * q[i] + 0.0 * u[i]) == 0.0;
         // Each block's W Λ and shifts in one pass over its modes, which checks them too.
         for b in &mut self.modal {
             finite &= b.commit();
@@ -551,11 +553,13 @@ impl MoreauJean {
                 // then its excitation terms in their order: the bits of the product over the
                 // gathered vector and of the axpys after it, without the gather, the copies or
                 // a call (the ring's two axes: 8 products).
-                for (j, &d) in self.dense.iter().enumerate() {
-                    let row = |s, (i, &e): (usize, &usize)| s + map[(j, i)] * self.qu[e];
-                    let from_q = self.dense.iter().enumerate().fold(self.u[d], row);
-                    let row = |s, (i, &e): (usize, &usize)| s + map[(j, p + i)] * self.qu[n + e];
-                    let from_u = self.dense.iter().enumerate().fold(from_q, row);
+                let (q_m, u) = self.qu.split_at(n);
+                // (No rows without dense DOFs: a rotor alone in its block.)
+                let rows = map.chunks_exact(2 * p.max(1));
+                for ((j, &d), row) in self.dense.iter().enumerate().zip(rows) {
+                    let (on_q, on_u) = row.split_at(p);
+                    let from_q = on_q.iter().zip(&self.dense).fold(self.u[d], |s, (a, &e)| s + a * q_m[e]);
+                    let from_u = on_u.iter().zip(&self.dense).fold(from_q, |s, (a, &e)| s + a * u[e]);
                     self.u_free[d] = self.inputs.iter().fold(from_u, |s, &(k, a)| s + a * self.dense_input[k][j]);
                 }
             }
