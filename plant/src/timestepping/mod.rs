@@ -15,6 +15,7 @@ use crate::spin::SpinSchedule;
 use kernels::gemv_acc;
 
 mod banded;
+mod dense;
 mod free_flight;
 mod gaps;
 mod kernels;
@@ -26,6 +27,7 @@ mod simd;
 mod system;
 
 use banded::BandedStep;
+use dense::DenseMap;
 use free_flight::ModalBlock;
 pub use free_flight::{FreeFlight, BANDED_MIN_DOFS, MODAL_MAX_DOFS, MODAL_MIN_DOFS};
 pub use gaps::MAX_LINKS;
@@ -115,9 +117,9 @@ pub struct MoreauJean {
     modal: Vec<ModalBlock>,
     /// DOFs outside modal blocks, ascending.
     dense: Vec<usize>,
-    /// The free-flight map of the dense DOFs alone (p × 2p, row after row: the row of each
-    /// dense DOF in `dense` order), when there are modal blocks and the dense DOFs are not banded.
-    dense_map: Option<Vec<f64>>,
+    /// The free-flight map of the dense DOFs alone, when there are modal blocks and the dense
+    /// DOFs are not banded.
+    dense_map: Option<DenseMap>,
     /// The banded free flight of the dense DOFs, in `dense` order, when they are banded.
     banded: Option<BandedStep>,
     /// Δt S⁻¹ b of each excitation column on the dense DOFs, in `dense` order.
@@ -211,10 +213,7 @@ impl MoreauJean {
             (None, None) => build_operators(&system, &excitations, dt, omega)?,
         };
         let dense_map = match (&ops.free_map, modal.is_empty(), &banded) {
-            (Some(map), false, None) => {
-                let columns: Vec<usize> = dense.iter().copied().chain(dense.iter().map(|&d| n + d)).collect();
-                Some(dense.iter().flat_map(|&d| columns.iter().map(move |&c| map[(d, c)])).collect())
-            }
+            (Some(map), false, None) => Some(DenseMap::new(map, &dense)),
             _ => None,
         };
         let dense_input = ops.input_response.iter().map(|r| dense.iter().map(|&d| r[d]).collect()).collect();
@@ -549,19 +548,7 @@ impl MoreauJean {
                 self.dense_inputs();
             }
             (None, Some(map)) => {
-                // Each dense DOF's row of the map over the (q_M, u_n) it reads, in column order,
-                // then its excitation terms in their order: the bits of the product over the
-                // gathered vector and of the axpys after it, without the gather, the copies or
-                // a call (the ring's two axes: 8 products).
-                let (q_m, u) = self.qu.split_at(n);
-                // (No rows without dense DOFs: a rotor alone in its block.)
-                let rows = map.chunks_exact(2 * p.max(1));
-                for ((j, &d), row) in self.dense.iter().enumerate().zip(rows) {
-                    let (on_q, on_u) = row.split_at(p);
-                    let from_q = on_q.iter().zip(&self.dense).fold(self.u[d], |s, (a, &e)| s + a * q_m[e]);
-                    let from_u = on_u.iter().zip(&self.dense).fold(from_q, |s, (a, &e)| s + a * u[e]);
-                    self.u_free[d] = self.inputs.iter().fold(from_u, |s, &(k, a)| s + a * self.dense_input[k][j]);
-                }
+                map.increment(&self.dense, &self.qu, &self.inputs, &self.dense_input, &mut self.u_free)
             }
         }
         for b in &mut self.modal {
