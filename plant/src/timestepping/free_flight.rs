@@ -133,14 +133,19 @@ pub struct ModalBlock {
     outputs: Vec<Vec<f64>>,
     /// Response to each excitation column's amplitude (its Δt S⁻¹ b enters u, Δt/2 of it q).
     excitation: Vec<Vec<f64>>,
-    /// Response to a generalised impulse on each read DOF (S⁻¹ e_d into u, Δt/2 of it into q).
-    impulse: Vec<(usize, Vec<f64>)>,
-    /// Response to a position shift M⁻¹ e_d on each read DOF (the drift projection).
-    shift: Vec<(usize, Vec<f64>)>,
+    /// Response to a generalised impulse on each read DOF, in `read_list` order (S⁻¹ e_d into
+    /// u, Δt/2 of it into q).
+    impulse: Vec<Vec<f64>>,
+    /// Response to a position shift M⁻¹ e_d on each read DOF, in `read_list` order (the drift
+    /// projection).
+    shift: Vec<Vec<f64>>,
     /// The read DOFs, each with its position in `dofs`.
     read: Vec<(usize, usize)>,
-    /// The read DOFs alone.
+    /// The read DOFs alone, in the order of `impulse` and `shift`.
     read_list: Vec<usize>,
+    /// Position in `read_list` of each plant DOF up to the block's last (`usize::MAX` for a DOF
+    /// the block does not read): a response found without a search.
+    read_at: Vec<usize>,
     /// Terms (response, amplitude) taken since the last [`Self::commit`], in their order: step
     /// 5's W Λ, then the projection's shifts, added to the state in one pass at the step's end.
     pending: Vec<(Response, f64)>,
@@ -189,14 +194,14 @@ impl ModalBlock {
         let column = |mat: &DMatrix<f64>, d: usize| DVector::from_fn(m, |i, _| mat[(dofs[i], d)]);
         let excitation =
             ops.excitation.iter().map(|b| project(into_u(DVector::from_fn(m, |i, _| b[dofs[i]])))).collect();
-        let impulse = ops.read.iter().map(|&d| (d, project(into_u(column(ops.s_inv, d))))).collect();
+        let impulse = ops.read.iter().map(|&d| project(into_u(column(ops.s_inv, d)))).collect();
         let shift = ops
             .read
             .iter()
             .map(|&d| {
                 let mut z = DVector::zeros(2 * m);
                 z.rows_mut(0, m).copy_from(&column(ops.mass_inv, d));
-                (d, project(z))
+                project(z)
             })
             .collect();
         let outputs: Vec<Vec<f64>> = (0..2 * m).map(|i| output(form.columns.row(i).iter().copied())).collect();
@@ -213,6 +218,11 @@ impl ModalBlock {
             shift,
             read: ops.read.iter().copied().zip(at).collect(),
             read_list: ops.read.to_vec(),
+            read_at: {
+                let mut read_at = vec![usize::MAX; dofs.last().map_or(0, |&d| d + 1)];
+                ops.read.iter().enumerate().for_each(|(i, &d)| read_at[d] = i);
+                read_at
+            },
             pending: Vec::with_capacity(4 * ops.read.len()),
             residual: form.residual,
             condition: form.condition,
@@ -298,11 +308,16 @@ impl ModalBlock {
         }
     }
 
+    /// Position of a read DOF among the block's read DOFs, `None` if the block does not read it.
+    fn read_position(&self, dof: usize) -> Option<usize> {
+        self.read_at.get(dof).copied().filter(|&i| i != usize::MAX)
+    }
+
     /// Adds a generalised impulse p [N s] on read DOF `dof`; false if the block does not read it.
     pub fn impulse(&mut self, dof: usize, p: f64) -> bool {
-        let response = self.impulse.iter().find(|(d, _)| *d == dof);
-        if let Some((_, r)) = response {
-            axpy(&mut self.state, p, r);
+        let response = self.read_position(dof);
+        if let Some(i) = response {
+            axpy(&mut self.state, p, &self.impulse[i]);
         }
         response.is_some()
     }
@@ -311,12 +326,9 @@ impl ModalBlock {
     /// `impulse` (over all plant DOFs, left zero there), to be added in DOF order by
     /// [`Self::commit`].
     pub fn take_impulses(&mut self, impulse: &mut [f64]) {
-        for &d in &self.read_list {
+        for (i, &d) in self.read_list.iter().enumerate() {
             let p = std::mem::take(&mut impulse[d]);
-            if p == 0.0 {
-                continue;
-            }
-            if let Some(i) = self.impulse.iter().position(|(e, _)| *e == d) {
+            if p != 0.0 {
                 self.pending.push((Response::Impulse(i), p));
             }
         }
@@ -326,7 +338,7 @@ impl ModalBlock {
     /// read DOFs), added by [`Self::commit`] after the terms taken before.
     pub fn shift(&mut self, terms: impl IntoIterator<Item = (usize, f64)>) {
         for (d, a) in terms {
-            if let Some(i) = self.shift.iter().position(|(e, _)| *e == d) {
+            if let Some(i) = self.read_position(d) {
                 self.pending.push((Response::Shift(i), a));
             }
         }
@@ -337,8 +349,8 @@ impl ModalBlock {
     pub fn commit(&mut self) -> bool {
         let (impulse, shift) = (&self.impulse, &self.shift);
         let response = |r: Response| match r {
-            Response::Impulse(i) => impulse[i].1.as_slice(),
-            Response::Shift(i) => shift[i].1.as_slice(),
+            Response::Impulse(i) => impulse[i].as_slice(),
+            Response::Shift(i) => shift[i].as_slice(),
         };
         let mut terms: [(&[f64], f64); 8] = [(&[], 0.0); 8];
         let finite = if self.pending.len() <= terms.len() {
