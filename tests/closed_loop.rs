@@ -3,9 +3,10 @@
 //! remedy, and bit-exact determinism.
 
 use controller::{ControllerConfig, ControllerParameters, ControllerState, RingPositioner};
+use plant::closed_loop::{run_closed_loop, Sample};
+use plant::link::Computed;
 use plant::metrics::{MetricWindows, RunMetrics, WhirlDirection};
 use plant::rig::Rig;
-use plant::run::{run_closed_loop, Computed, Sample};
 use plant::scenario::Scenario;
 use protocol::{ActuatorCommand, Phase, SensorFrame};
 use rubsim_orchestrator::criteria::PAPER;

@@ -12,9 +12,10 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+use plant::closed_loop::run_closed_loop;
+use plant::link::{passive, Computed};
 use plant::record::Writing;
 use plant::rig::Rig;
-use plant::run::{passive, run_closed_loop, Computed};
 use plant::scenario::Scenario;
 use plant::timestepping::FreeFlightForm;
 use protocol::ipc::{Hello, PlantEndpoint, Timeouts, WaitMode};
@@ -201,7 +202,7 @@ fn ipc_round_trips() {
 
 /// Wall time of `rubsim run` on the active reference with `extra` arguments [s], best of 3,
 /// with that run's transport costs (two processes).
-fn rubsim_wall(extra: &[&str]) -> (f64, Option<plant::record::Transport>) {
+fn rubsim_wall(extra: &[&str]) -> (f64, Option<plant::link::Transport>) {
     let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/active-500rpm.toml");
     let out = std::env::temp_dir().join(format!("rubsim-bench-run-{}", std::process::id()));
     let (mut best, mut transport) = (f64::INFINITY, None);

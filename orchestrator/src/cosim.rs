@@ -128,7 +128,7 @@ impl Process {
         let pid = child.id();
         let tail = Arc::new(Mutex::new(VecDeque::new()));
         let stderr = child.stderr.take().context("stderr is piped")?;
-        let mut file = plant::record::create_file(log)?;
+        let mut file = plant::files::create_file(log)?;
         let keep = Arc::clone(&tail);
         let drain = tokio::spawn(async move {
             let mut lines = BufReader::new(stderr).lines();
@@ -208,9 +208,9 @@ pub fn run_two_process(
     rubsim_orchestrator::signals::check("the co-simulation started")?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let scenario_path = out.join("scenario.toml");
-    plant::record::write_file(&scenario_path, setup::resolved(s)?.to_toml().as_bytes())?;
+    plant::files::write_file(&scenario_path, setup::resolved(s)?.to_toml().as_bytes())?;
     let params = out.join("controller.toml");
-    plant::record::write_file(&params, ControllerFile { periods: s.periods(), config }.to_toml().as_bytes())?;
+    plant::files::write_file(&params, ControllerFile { periods: s.periods(), config }.to_toml().as_bytes())?;
     let prefix = run_prefix();
     let plant_bin = sibling("rubsim-plant")?;
     let controller_bin = match &options.controller {
@@ -271,7 +271,7 @@ fn ensure_summary(
     // The rows up to the first one that cannot be read, one at a time (memory constant in t_end).
     let rows = plant::record::timeseries_rows(&out.join("timeseries.csv")).into_iter().flatten().map_while(Result::ok);
     let summary = Summary::of_recorded(s, scenario_file, transport, rows, error.to_string(), wall_s);
-    plant::record::write_json(&out.join("summary.json"), &summary)?;
+    plant::files::write_json(&out.join("summary.json"), &summary)?;
     Ok(())
 }
 

@@ -217,7 +217,7 @@ impl Chart<'_> {
             let _ = writeln!(svg, r#"<text x="{}" y="{}">{}</text>"#, lx1 + 7.0, ly + 4.0, escape(&s.label));
         }
         svg.push_str("</svg>\n");
-        plant::record::write_file(path, svg.as_bytes())
+        plant::files::write_file(path, svg.as_bytes())
     }
 }
 
@@ -314,7 +314,7 @@ impl Heatmap<'_> {
             let _ = writeln!(svg, r#"<text x="{}" y="{}">{}</text>"#, sx, TOP - 6.0, format_tick(hi));
         }
         svg.push_str("</svg>\n");
-        plant::record::write_file(path, svg.as_bytes())
+        plant::files::write_file(path, svg.as_bytes())
     }
 }
 

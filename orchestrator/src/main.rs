@@ -462,7 +462,7 @@ fn dispatch(command: Command) -> Result<(), Failure> {
             // The points the signal stopped or kept from starting are no outcome of the map.
             rubsim_orchestrator::signals::check("robustness.json was written").map_err(anyhow::Error::from)?;
             study.print();
-            plant::record::write_json(&out.join("robustness.json"), &study).map_err(anyhow::Error::from)?;
+            plant::files::write_json(&out.join("robustness.json"), &study).map_err(anyhow::Error::from)?;
             println!("-> {}", out.join("robustness.json").display());
         }
         Command::Study(args) => study_cmd::dispatch(args)?,
@@ -504,7 +504,7 @@ fn dispatch(command: Command) -> Result<(), Failure> {
             let columns = Column::read_all(&dirs).map_err(|e| Failure::Input(e.to_string()))?;
             let comparison = rubsim_orchestrator::compare::compare(&columns);
             comparison.print();
-            plant::record::write_json(&json, &comparison).map_err(anyhow::Error::from)?;
+            plant::files::write_json(&json, &comparison).map_err(anyhow::Error::from)?;
             println!("-> {}", json.display());
         }
         Command::Fmu { scenario, out } => {

@@ -6,8 +6,9 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use plant::record::{read_timeseries, write_json};
-use plant::run::Sample;
+use plant::closed_loop::Sample;
+use plant::files::write_json;
+use plant::record::read_timeseries;
 use plant::scenario::Scenario;
 use rubsim_orchestrator::compare::{compare, Column};
 use rubsim_orchestrator::robustness::Configuration;

@@ -5,9 +5,10 @@ use std::path::Path;
 use crate::setup;
 use crate::signals::{self, Interrupted, STOP};
 use controller::{ControllerConfig, ControllerState};
+use plant::link::{passive, Computed};
 use plant::metrics::RunMetrics;
 use plant::record::Writing;
-use plant::run::{passive, run_recorded, Computed, RunFailure, RunFiles};
+use plant::recorded::{run_recorded, RunFailure, RunFiles};
 use plant::scenario::Scenario;
 
 /// Runs a scenario into `out`, with the controller library called in this process if there is
@@ -34,7 +35,8 @@ pub fn run_writing(
 ) -> anyhow::Result<RunMetrics> {
     signals::check("the run started")?;
     let resolved = setup::resolved(s)?.to_toml();
-    let files = RunFiles { out, resolved: &resolved, scenario_file, transport: "in-process", writing };
+    let files =
+        RunFiles { out, resolved: &resolved, scenario_written: false, scenario_file, transport: "in-process", writing };
     let summary = match controller {
         Some(config) => {
             let mut state = ControllerState::default();

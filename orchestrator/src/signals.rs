@@ -3,7 +3,7 @@
 //! them half-flushed (the records are flushed in batches, `plant::record::FLUSH_BYTES`), and no
 //! further run starts.
 
-use plant::run::StopRequest;
+use plant::closed_loop::StopRequest;
 
 /// The signals watched, by the names a report gives them.
 const NAMES: [&str; 3] = ["Ctrl-C (SIGINT)", "SIGTERM", "SIGHUP"];

@@ -36,16 +36,19 @@
 #![deny(unsafe_code)]
 
 pub mod actuator;
+pub mod closed_loop;
 pub mod contact;
+pub mod files;
 pub mod linalg;
+pub mod link;
 pub mod metrics;
 pub mod pacing;
 #[cfg(feature = "ipc")]
 pub mod realtime;
 pub mod record;
+pub mod recorded;
 pub mod rig;
 pub mod rotor;
-pub mod run;
 pub mod scenario;
 pub mod spin;
 pub mod timestepping;

@@ -217,7 +217,7 @@ pub struct TimingRecorder {
 impl TimingRecorder {
     /// Creates `path` and writes the header.
     pub fn create(path: &Path, dt_controller: f64) -> std::io::Result<Self> {
-        let mut out = BufWriter::new(crate::record::create_file(path)?);
+        let mut out = BufWriter::new(crate::files::create_file(path)?);
         writeln!(out, "{REALTIME_CSV_HEADER}")?;
         Ok(Self {
             out,

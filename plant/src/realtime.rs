@@ -8,10 +8,12 @@ use protocol::ipc::WaitMode;
 use protocol::realtime::{now_ns, sleep_until_ns};
 use protocol::ActuatorCommand;
 
+use crate::closed_loop::{publish, RunError, Sample};
+use crate::link::ControllerLink;
 use crate::pacing::{MissPolicy, PeriodTiming, Scheduling, TimingRecorder};
 use crate::record::Writing;
+use crate::recorded::{record_run, RunFailure, RunFiles};
 use crate::rig::Rig;
-use crate::run::{publish, record_run, ControllerLink, RunError, RunFailure, RunFiles, Sample};
 
 /// How a real-time run paces and what it does on a miss.
 #[derive(Debug, Clone, PartialEq)]
@@ -114,7 +116,7 @@ pub fn run_realtime<C: DeadlineLink>(
                 held,
                 overrun: computed > next,
             })
-            .map_err(RunError::Record)?;
+            .map_err(RunError::Recording)?;
         match answer {
             Answer::OnTime(command, _) => applied = command,
             _ if options.miss_policy == MissPolicy::Stop => {
@@ -122,12 +124,12 @@ pub fn run_realtime<C: DeadlineLink>(
             }
             _ => {}
         }
-        record(&published.sample(&period, dt_controller, applied, held)).map_err(RunError::Record)?;
+        record(&published.sample(&period, dt_controller, applied, held)).map_err(RunError::Recording)?;
     }
     Ok(())
 }
 
-/// [`crate::run::run_recorded`] paced to the wall clock: also writes `out/realtime.csv`, and the
+/// [`crate::recorded::run_recorded`] paced to the wall clock: also writes `out/realtime.csv`, and the
 /// timing report into `summary.json`, whatever stopped the run.
 pub fn run_recorded_realtime<C: DeadlineLink>(
     s: &crate::scenario::Scenario,

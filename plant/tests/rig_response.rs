@@ -3,9 +3,9 @@
 
 use nalgebra::{Complex, DVector};
 use proptest::prelude::*;
+use rubsim_plant::closed_loop::run_passive;
 use rubsim_plant::rig::{rotor_definition, rpm_to_rad_per_s, Rig};
 use rubsim_plant::rotor::{dof, ComplexRotor};
-use rubsim_plant::run::run_passive;
 use rubsim_plant::scenario::Scenario;
 
 fn scenario(overrides: &[&str]) -> Scenario {

@@ -173,7 +173,7 @@ fn claim(out: &Path, identity: &Identity, force: bool) -> Result<(), StudyError>
             remove(entry)?;
         }
     }
-    plant::record::write_json(&plan, identity).map_err(io(&plan))
+    plant::files::write_json(&plan, identity).map_err(io(&plan))
 }
 
 /// The record of a point finished earlier, if its description is this one's.
@@ -224,7 +224,7 @@ fn run_point(
         metrics,
     };
     let path = dir.join("outcome.json");
-    plant::record::write_json(&path, &record).map_err(io(&path))?;
+    plant::files::write_json(&path, &record).map_err(io(&path))?;
     Ok(record)
 }
 
@@ -241,7 +241,7 @@ pub fn execute(
         Identity { name: plan.spec.study.name.clone(), fingerprint: plan.fingerprint.clone(), shard: options.shard };
     claim(out, &identity, options.force)?;
     let copy = out.join("study.toml");
-    plant::record::write_file(&copy, plan.text.as_bytes()).map_err(io(&copy))?;
+    plant::files::write_file(&copy, plan.text.as_bytes()).map_err(io(&copy))?;
     let started = Instant::now();
     let owned: Vec<usize> = (0..plan.points.len()).filter(|&p| options.shard.is_none_or(|s| s.owns(p))).collect();
     let relative = |p: usize| PathBuf::from("points").join(format!("{p:04}"));
@@ -268,7 +268,7 @@ pub fn execute(
         remove(&dir)?;
         std::fs::create_dir_all(&dir).map_err(io(&dir))?;
         let path = dir.join("point.json");
-        plant::record::write_json(&path, &describe_point(p)).map_err(io(&path))?;
+        plant::files::write_json(&path, &describe_point(p)).map_err(io(&path))?;
         let record = run_point(plan, p, &dir, relative(p), runner, &options.stop);
         progress.tick(record.as_ref().map_or(true, |r| r.status == Status::Failed), || {
             format!(
@@ -307,8 +307,8 @@ pub fn execute(
 pub fn write_results(out: &Path, results: &StudyResults) -> Result<Table, StudyError> {
     let table = Table::build(&results.spec()?, &results.records)?;
     let json = out.join("study.json");
-    plant::record::write_json(&json, results).map_err(io(&json))?;
+    plant::files::write_json(&json, results).map_err(io(&json))?;
     let csv = out.join("study.csv");
-    plant::record::write_file(&csv, table.csv().as_bytes()).map_err(io(&csv))?;
+    plant::files::write_file(&csv, table.csv().as_bytes()).map_err(io(&csv))?;
     Ok(table)
 }

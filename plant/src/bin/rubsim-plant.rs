@@ -11,10 +11,12 @@ use std::time::{Duration, Instant};
 use clap::Parser;
 use protocol::ipc::{Hello, IpcError, PlantEndpoint, Timeouts, WaitMode};
 use protocol::{ActuatorCommand, Phase, SensorFrame};
+use rubsim_plant::closed_loop::StopRequest;
+use rubsim_plant::link::{ControllerLink, Transport, TIMED_EVERY};
 use rubsim_plant::pacing::{Grant, MissPolicy, Scheduling};
 use rubsim_plant::realtime::{run_recorded_realtime, Answer, DeadlineLink, RealtimeOptions};
-use rubsim_plant::record::{Transport, Writing, TIMED_EVERY};
-use rubsim_plant::run::{run_recorded, ControllerLink, RunFiles, StopRequest};
+use rubsim_plant::record::Writing;
+use rubsim_plant::recorded::{run_recorded, RunFiles};
 use rubsim_plant::scenario::{Mode, Scenario};
 
 /// The plant process of a two-process co-simulation.
@@ -215,13 +217,14 @@ fn main() -> ExitCode {
         ExitCode::from(code)
     };
     let mode = args.wait;
-    let s = match Scenario::load(&args.scenario, &[]) {
-        Ok(s) => s,
-        Err(e) => return fail(2, e.to_string()),
-    };
+    // The resolved scenario, read once: parsed, and hashed into the log's header as it is.
     let resolved = match std::fs::read_to_string(&args.scenario) {
         Ok(t) => t,
         Err(e) => return fail(2, format!("{}: {e}", args.scenario.display())),
+    };
+    let s = match Scenario::from_file_text(&resolved, &args.scenario.display().to_string(), &[]) {
+        Ok(s) => s,
+        Err(e) => return fail(2, e.to_string()),
     };
     let scheduling = if args.realtime {
         schedule(&args)
@@ -244,8 +247,16 @@ fn main() -> ExitCode {
         Ok(Remote { endpoint, current_limit, published: (0, Duration::ZERO), taken: (0, Duration::ZERO) })
     };
     let writing = Writing::beside(args.cores_taken as usize);
-    let files =
-        RunFiles { out: &args.out, resolved: &resolved, scenario_file: label.as_ref(), transport: &transport, writing };
+    // The orchestrator writes the resolved scenario into the run directory for this process.
+    let scenario_written = args.scenario == args.out.join("scenario.toml");
+    let files = RunFiles {
+        out: &args.out,
+        resolved: &resolved,
+        scenario_written,
+        scenario_file: label.as_ref(),
+        transport: &transport,
+        writing,
+    };
     let outcome = if args.realtime {
         let options = RealtimeOptions { miss_policy: args.miss, wait: mode, scheduling };
         run_recorded_realtime(&s, &files, &options, connect)

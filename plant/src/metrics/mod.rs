@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 pub use steady::Steady;
 pub use whirl::{dominant_frequency, Whirl, WhirlDirection};
 
-use crate::run::Sample;
+use crate::closed_loop::Sample;
 use crate::scenario::Scenario;
 
 /// Windows and thresholds of the metrics.

@@ -5,8 +5,9 @@ use std::fs::File;
 use std::io::{BufRead, BufWriter, Write};
 use std::path::Path;
 
-use super::{create_file, FLUSH_BYTES};
-use crate::run::Sample;
+use super::flush::FLUSH_BYTES;
+use crate::closed_loop::Sample;
+use crate::files::create_file;
 
 /// Column header of `timeseries.csv`, units in the names. Row k: state at t_k, force over
 /// [t_k, t_k + ΔtC].

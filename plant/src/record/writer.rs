@@ -8,10 +8,10 @@ use std::sync::mpsc::{self, Receiver, SyncSender};
 use std::thread::JoinHandle;
 use std::time::Instant;
 
-use super::files::Records;
-use super::CLOCK_PERIODS;
+use super::flush::CLOCK_PERIODS;
+use super::streams::Streams;
+use crate::closed_loop::Sample;
 use crate::rig::{Deflection, Rig};
-use crate::run::Sample;
 
 /// Samples the run's thread hands over at once [-]: one wake-up of the writer for this many
 /// periods, where one a period would cost more than the row it saves.
@@ -44,7 +44,7 @@ impl Writing {
 /// The records of a run, written where its [`Writing`] says: on this thread while `records`
 /// is here, on the writer thread while there is one.
 pub(super) struct Writer {
-    records: Option<Records>,
+    records: Option<Streams>,
     background: Option<Background>,
 }
 
@@ -53,7 +53,7 @@ struct Background {
     batch: Batch,
     full: SyncSender<Batch>,
     empty: Receiver<Batch>,
-    thread: JoinHandle<(Records, std::io::Result<()>)>,
+    thread: JoinHandle<(Streams, std::io::Result<()>)>,
     /// The state at t_k of the period being integrated, copied for the writer's [`Deflection`].
     state: Vec<f64>,
     /// `state` was handed out for the next sample.
@@ -90,7 +90,7 @@ impl Batch {
     }
 
     /// Completes each sample and records it.
-    fn write(&mut self, records: &mut Records, deflection: &mut Deflection) -> std::io::Result<()> {
+    fn write(&mut self, records: &mut Streams, deflection: &mut Deflection) -> std::io::Result<()> {
         let mut states = self.states.chunks_exact(self.stride.max(1));
         for (sample, deferred) in &mut self.samples {
             if *deferred {
@@ -107,7 +107,7 @@ impl Batch {
 impl Writer {
     /// Writes `records` as `writing` says; a background writer evaluates the samples' largest
     /// deflection as `rig` does.
-    pub(super) fn new(mut records: Records, writing: Writing, rig: &Rig) -> std::io::Result<Self> {
+    pub(super) fn new(mut records: Streams, writing: Writing, rig: &Rig) -> std::io::Result<Self> {
         if writing == Writing::Inline {
             return Ok(Self { records: Some(records), background: None });
         }
@@ -149,7 +149,7 @@ impl Writer {
         Some(&mut b.state)
     }
 
-    /// Records one period; a background writer's failure comes back at the next hand-over.
+    /// Streams one period; a background writer's failure comes back at the next hand-over.
     pub(super) fn record(&mut self, sample: &Sample) -> std::io::Result<()> {
         let Some(b) = &mut self.background else {
             return self.records.as_mut().expect("the records are here without a writer").record(sample);
@@ -166,7 +166,7 @@ impl Writer {
     }
 
     /// The records with every sample written, and the first error in writing them.
-    pub(super) fn finish(mut self) -> (Records, std::io::Result<()>) {
+    pub(super) fn finish(mut self) -> (Streams, std::io::Result<()>) {
         let written = self.stop();
         (self.records.take().expect("stop brings the records back"), written)
     }
@@ -209,7 +209,7 @@ impl Background {
     }
 
     /// Ends the writer's channel and takes its records back.
-    fn join(self) -> (Records, std::io::Result<()>) {
+    fn join(self) -> (Streams, std::io::Result<()>) {
         drop(self.full);
         match self.thread.join() {
             Ok(result) => result,
@@ -236,7 +236,7 @@ mod tests {
             let dir = base.join(format!("{writing:?}"));
             std::fs::create_dir_all(&dir).unwrap();
             let mut rig = Rig::from_scenario(&s).unwrap();
-            let mut writer = Writer::new(Records::create(&dir, &s, "").unwrap(), writing, &rig).unwrap();
+            let mut writer = Writer::new(Streams::create(&dir, &s, "").unwrap(), writing, &rig).unwrap();
             assert_eq!(writer.background.is_some(), writing == Writing::Background);
             for k in 0..periods {
                 let shaft_deflection = match writer.deflection_state() {
@@ -252,8 +252,8 @@ mod tests {
             }
             let (records, written) = writer.finish();
             written.unwrap();
-            assert_eq!(records.records, periods);
-            let Records { csv, mut log, .. } = records;
+            assert_eq!(records.periods, periods);
+            let Streams { csv, mut log, .. } = records;
             csv.finish().unwrap();
             log.end(periods, true).unwrap();
             ["timeseries.csv", "sync.log"].map(|f| std::fs::read(dir.join(f)).unwrap())
@@ -273,7 +273,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("rubsim-writer-dropped-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let rig = Rig::from_scenario(&s).unwrap();
-        let mut writer = Writer::new(Records::create(&dir, &s, "").unwrap(), Writing::Background, &rig).unwrap();
+        let mut writer = Writer::new(Streams::create(&dir, &s, "").unwrap(), Writing::Background, &rig).unwrap();
         let periods = BATCH as u64 + 50;
         for k in 0..periods {
             let frame = protocol::SensorFrame { k, t: k as f64 * 1e-4, ..Default::default() };

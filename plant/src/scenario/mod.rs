@@ -517,8 +517,13 @@ impl Scenario {
         let origin = path.display().to_string();
         let text = std::fs::read_to_string(path)
             .map_err(|e| ScenarioError::Io { path: origin.clone(), message: e.to_string() })?;
-        let scenario = Self::from_toml(&text, &origin, overrides)?;
-        if !parse(&text, &origin)?.contains_key("mode") {
+        Self::from_file_text(&text, &origin, overrides)
+    }
+
+    /// [`Self::load`] of a scenario file's text, read by the caller: a file must say its mode.
+    pub fn from_file_text(text: &str, origin: &str, overrides: &[String]) -> Result<Self, ScenarioError> {
+        let scenario = Self::from_toml(text, origin, overrides)?;
+        if !parse(text, origin)?.contains_key("mode") {
             return Err(ScenarioError::Field {
                 key: "mode".into(),
                 message: format!(

@@ -1,8 +1,8 @@
 //! What the tests of the free-flight maps compare: a rig with a chosen map and the per-period
 //! trajectory of its passive run.
 
+use rubsim_plant::closed_loop::run_passive;
 use rubsim_plant::rig::Rig;
-use rubsim_plant::run::run_passive;
 use rubsim_plant::scenario::Scenario;
 
 /// The default rig with `overrides` and `solver.free_flight = free_flight`.

@@ -1,4 +1,4 @@
-//! The two records of a run written together: each period's row of `timeseries.csv` and record
+//! The two streams of a run written together: each period's row of `timeseries.csv` and record
 //! of `sync.log`, with the metrics' accumulator beside them; both flushed at once, the log
 //! first, so that the log is never behind the time series.
 
@@ -10,19 +10,20 @@ use std::time::{Duration, Instant};
 use protocol::sync_log::{scenario_hash, LogHeader, LogRecord, LogWriter};
 use protocol::PROTOCOL_VERSION;
 
+use super::flush::{CLOCK_PERIODS, FLUSH_BYTES, FLUSH_INTERVAL};
 use super::timeseries::TimeseriesWriter;
-use super::{create_file, CLOCK_PERIODS, FLUSH_BYTES, FLUSH_INTERVAL};
+use crate::closed_loop::Sample;
+use crate::files::create_file;
 use crate::metrics::{Accumulator, MetricWindows};
-use crate::run::Sample;
 use crate::scenario::Scenario;
 
 /// `timeseries.csv`, `sync.log` and the metrics of one run, period by period.
-pub(super) struct Records {
+pub(super) struct Streams {
     pub(super) csv: TimeseriesWriter,
     pub(super) log: LogWriter<BufWriter<File>>,
     pub(super) metrics: Accumulator,
     /// Periods recorded [-].
-    pub(super) records: u64,
+    pub(super) periods: u64,
     /// When both records were last flushed.
     flushed: Instant,
     /// Longest wall time between two flushes: [`FLUSH_INTERVAL`] on the run's thread (a test
@@ -30,7 +31,7 @@ pub(super) struct Records {
     pub(super) interval: Duration,
 }
 
-impl Records {
+impl Streams {
     /// Creates `dir/timeseries.csv` and `dir/sync.log` with their headers; `resolved` is hashed
     /// into the log's.
     pub(super) fn create(dir: &Path, s: &Scenario, resolved: &str) -> std::io::Result<Self> {
@@ -48,7 +49,7 @@ impl Records {
                 &header,
             )?,
             metrics: Accumulator::new(MetricWindows::of(s)),
-            records: 0,
+            periods: 0,
             flushed: Instant::now(),
             interval: FLUSH_INTERVAL,
         })
@@ -58,11 +59,11 @@ impl Records {
     /// every [`CLOCK_PERIODS`]th period, the interval has passed.
     pub(super) fn record(&mut self, sample: &Sample) -> std::io::Result<()> {
         self.metrics.push(sample);
-        self.records += 1;
+        self.periods += 1;
         self.log.append(&LogRecord { frame: sample.frame, command: sample.command, held: sample.held })?;
         self.csv.write(sample)?;
         let due = self.csv.unflushed() >= FLUSH_BYTES
-            || (self.records.is_multiple_of(CLOCK_PERIODS) && self.flushed.elapsed() >= self.interval);
+            || (self.periods.is_multiple_of(CLOCK_PERIODS) && self.flushed.elapsed() >= self.interval);
         if due {
             self.flush()?;
         }
@@ -90,7 +91,7 @@ mod tests {
         let s = Scenario::from_toml("", "batches", &[]).unwrap();
         let dir = std::env::temp_dir().join(format!("rubsim-record-batches-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let mut recorder = Records::create(&dir, &s, "").unwrap();
+        let mut recorder = Streams::create(&dir, &s, "").unwrap();
         // The byte bound alone, however slowly the test runs.
         recorder.interval = Duration::MAX;
         let on_disk = |dir: &Path| {
