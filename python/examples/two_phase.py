@@ -181,6 +181,7 @@ def norm(p: tuple[float, float]) -> float:
 
 #: The two-phase law's tuning with the defaults of params.rs (units in docs/controller.md and
 #: scenarios/active-500rpm.toml). The orchestrator's controller.toml always has every key.
+#: tests/test_params.py checks them against what `rubsim check --print` fills in.
 DEFAULTS = {
     "r_limit": 1.5e-4,  # activation threshold on |r_N| [m]
     "approach_a": 1e-3,  # phase 1: v_pmax = A e^{α|r_r|}, A [m/s]
@@ -203,7 +204,8 @@ DEFAULTS = {
     "friction_at_rest": False,  # friction compensation along the demand at rest
 }
 
-#: ControllerParameters::validate: (key, rule, test).
+#: ControllerParameters::validate: (key, rule, test), in its order (tests/test_params.py probes
+#: `rubsim check` with values on both sides of each rule).
 RULES = [
     ("r_limit", "must be > 0", lambda v: v > 0.0),
     ("approach_a", "must be > 0", lambda v: v > 0.0),

@@ -1,11 +1,14 @@
 """What the Python controllers' tests share: the built rubsim binaries (``RUBSIM_BIN_DIR``,
 default ``<repo>/target/debug``), runs under a watchdog, the shortened active reference scenario
-of tests/cosim.rs, one reference run with the Rust controller, and controllers with a fault.
+of tests/cosim.rs (and the extended one), one reference run with the Rust controller, the
+two-phase example as a module, and controllers with a fault.
 
 Every process is started with a timeout; every run gets its own service prefix from the
 orchestrator (``rubsim run`` makes one per run), so the tests never meet another run's services.
 """
 
+import functools
+import importlib.util
 import json
 import os
 import signal
@@ -27,6 +30,8 @@ EXAMPLES = PYTHON_DIR / "examples"
 TWO_PHASE = EXAMPLES / "two_phase.py"
 PD_RING_POSITIONER = EXAMPLES / "pd_ring_positioner.py"
 ACTIVE = REPO / "scenarios" / "active-500rpm.toml"
+#: The active scenario with every extension of the law switched on (docs/controller.md "Extended").
+EXTENDED = REPO / "scenarios" / "active-extended-500rpm.toml"
 BIN_DIR = Path(os.environ.get("RUBSIM_BIN_DIR", REPO / "target" / "debug"))
 
 #: The shortened active reference run of tests/cosim.rs: onset at 0.05 s, 6000 periods.
@@ -94,6 +99,15 @@ def run_active(out: Path, *extra, controller=None, scenario=ACTIVE, settings=SHO
     if controller is not None:
         args += ["--controller", controller]
     return rubsim(*args)
+
+
+@functools.cache
+def two_phase():
+    """The two-phase example as a module (its ``DEFAULTS``, ``RULES`` and ``parameters``)."""
+    spec = importlib.util.spec_from_file_location("two_phase", TWO_PHASE)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def summary(out: Path) -> dict:

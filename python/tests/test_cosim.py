@@ -1,19 +1,25 @@
 """The Python controllers against the plant end to end: `rubsim run --controller` with the
 two-phase example reproduces the Rust controller's run (metrics, then sync.log and
 timeseries.csv bit for bit: the arithmetic is the Rust one in the same order), in every wait
-mode; replay of the Rust run's log against it finds no divergence (and finds a changed
-parameter); the PD positioner reproduces rubsim-ring-positioner; a controller that prints every
-period does not stall; no service is left in shared memory."""
+mode, and on the extended scenario with every extension of the law at work; replay of the Rust
+run's log against it finds no divergence (and finds a changed parameter); the PD positioner
+reproduces rubsim-ring-positioner; a controller that prints every period does not stall; no
+service is left in shared memory."""
 
+import csv
 import math
 import sys
 import time
+import tomllib
 from pathlib import Path
 
 import iceoryx2 as iox2
+import pytest
 
 from conftest import (
+    EXTENDED,
     PD_RING_POSITIONER,
+    SHORT,
     SHORT_PERIODS,
     TWO_PHASE,
     binary,
@@ -21,6 +27,7 @@ from conftest import (
     rubsim,
     run_active,
     summary,
+    two_phase,
     verified_records,
 )
 
@@ -87,6 +94,64 @@ def test_a_changed_parameter_changes_the_run(rust_run, tmp_path):
     assert o.returncode == 0, o.stderr
     assert same_files(rust_run, out) == ["sync.log", "timeseries.csv"]
     assert any(d.startswith("contact.") for d in metric_differences(summary(rust_run), summary(out)))
+
+
+#: The extensions of the paper's law (docs/controller.md "Extended"), each a [controller] key
+#: whose default switches it off.
+EXTENSIONS = ("orbit_stiffness", "contact_ramp", "soft_stop_kp", "prediction_periods", "friction_at_rest")
+
+
+def toml_value(value) -> str:
+    """A Python value as a TOML value for ``--set``."""
+    return str(value).lower() if isinstance(value, bool) else repr(value)
+
+
+@pytest.mark.parametrize(
+    "settings, at_work",
+    [
+        # The extended scenario shortened as the reference: contact at 66 ms, then phase 2 for
+        # 0.53 s; its ring stays within 0.4 mm, short of the soft stop at 0.6 mm …
+        ([], set(EXTENSIONS) - {"soft_stop_kp"}),
+        # … which starts at 0.2 mm here, inside the ring's travel.
+        (["--set", "controller.soft_stop_start=2e-4"], set(EXTENSIONS)),
+    ],
+    ids=["as-shipped", "soft-stop-reached"],
+)
+def test_the_python_controller_reproduces_the_rust_one_on_the_extended_scenario(tmp_path, settings, at_work):
+    """The branches the reference scenario leaves off (orbit stiffness, contact ramp, soft stop,
+    prediction, friction at rest): the Rust and the Python controller on the extended scenario,
+    shortened as the reference, give the same sync.log and timeseries.csv bit for bit. The run
+    reaches phase 2 with contact long enough for the force ramp to end, and each extension
+    shapes its commands: the Rust log replayed with that extension switched off diverges."""
+    rust, python = tmp_path / "rust", tmp_path / "python"
+    for out, controller in ((rust, None), (python, TWO_PHASE)):
+        o = run_active(out, controller=controller, scenario=EXTENDED, settings=[*SHORT, *settings])
+        assert o.returncode == 0, o.stderr
+        assert summary(out)["status"] == "ok"
+    assert summary(python)["transport"].startswith("two-process rubsim-")
+    assert metric_differences(summary(rust), summary(python)) == []
+    assert same_files(rust, python) == []
+    assert verified_records(python) == SHORT_PERIODS
+    # Phase 2 with contact, beyond the ramp: the extensions of phase 2 are reached.
+    with open(python / "timeseries.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    phases = [int(row["phase"]) for row in rows]
+    assert phases == sorted(phases) and set(phases) == {0, 1, 2}, "activation, approach, contact, latched"
+    contact = [row for row in rows if row["phase"] == "2"]
+    scenario = tomllib.loads((python / "scenario.toml").read_text())
+    ramp = scenario["controller"]["contact_ramp"]
+    assert ramp > 0.0 and len(contact) * scenario["timing"]["dt_controller"] > 10 * ramp, "the ramp ends"
+    assert sum(float(row["contact_force_n"]) > 0.0 for row in contact) > 0.9 * len(contact), "in contact"
+    # Each extension at work: switched off (its default), the commands differ.
+    defaults = two_phase().DEFAULTS
+    changed = set()
+    for key in EXTENSIONS:
+        o = rubsim("replay", rust / "sync.log", "--in-process", "--set", f"controller.{key}={toml_value(defaults[key])}")
+        assert o.returncode in (0, 1), f"{key}: {o.stderr}"
+        if o.returncode == 1:
+            assert "first divergence at k = " in o.stderr, f"{key}: {o.stderr}"
+            changed.add(key)
+    assert changed == at_work
 
 
 def test_replay_of_the_rust_log_against_the_python_controller_agrees(rust_run):
