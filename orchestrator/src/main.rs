@@ -408,7 +408,7 @@ fn dispatch(command: Command) -> Result<(), Failure> {
                 }
                 controller => {
                     rubsim_orchestrator::signals::watch_stop();
-                    run::run(&s, controller, &scenario.scenario, &out)?
+                    run::run(&s, controller, &scenario.scenario, &out, &Default::default())?
                 }
             };
             run::report(&s, &metrics, &out);

@@ -107,7 +107,8 @@ pub fn paper(
 ) -> anyhow::Result<()> {
     let baseline = Scenario::load(baseline_file, overrides)?;
     let stiff_dir = out.join("stiff-ring");
-    let stiff = run::run(&baseline, None, baseline_file, &stiff_dir)?;
+    let decompositions = plant::timestepping::Decompositions::default();
+    let stiff = run::run(&baseline, None, baseline_file, &stiff_dir, &decompositions)?;
     run::report(&baseline, &stiff, &stiff_dir);
     println!("searching {} soft mounts …", grid.stiffness.len() * grid.damping.len());
     let search = soft_mount::search(baseline_file, overrides, &stiff, grid, &out.join("soft-mount"), jobs);
@@ -157,10 +158,11 @@ pub fn paper(
 /// and largest deflection over spin speed as figure `number`.
 fn speed_pair(pair: &SpeedPair, number: usize, overrides: &[String], jobs: usize, out: &Path) -> anyhow::Result<()> {
     let runs = [("passive", &pair.passive, COLOURS[0]), ("active", &pair.active, COLOURS[2])];
+    let decompositions = plant::timestepping::Decompositions::default();
     let results = rubsim_orchestrator::parallel::map(jobs, &runs, |(role, file, _)| -> anyhow::Result<_> {
         let s = Scenario::load(file, overrides)?;
         let dir = out.join(pair.name).join(role);
-        let metrics = run::run(&s, setup::controller_config(&s)?, file, &dir)?;
+        let metrics = run::run(&s, setup::controller_config(&s)?, file, &dir, &decompositions)?;
         run::report(&s, &metrics, &dir);
         Ok((s, Timeseries::read(&dir)?))
     });

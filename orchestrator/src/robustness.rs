@@ -139,6 +139,7 @@ pub fn run_map(
             })
         })
         .collect();
+    let decompositions = plant::timestepping::Decompositions::default();
     let mut outcomes = parallel::map(jobs, &runs, |(c, p, dir)| {
         let (f, mu) = map.point(*p);
         let mut o = overrides.to_vec();
@@ -150,7 +151,7 @@ pub fn run_map(
             .map_err(anyhow::Error::from)
             .and_then(|s| {
                 let controller = crate::setup::controller_config(&s)?;
-                let metrics = run::run(&s, controller, &config.file, dir)?;
+                let metrics = run::run(&s, controller, &config.file, dir, &decompositions)?;
                 Ok(Finished { mode: s.mode, travel: s.actuator.stroke, metrics })
             })
             .map_err(|e| format!("{e:#}"))

@@ -88,13 +88,14 @@ pub fn search(
 ) -> MountSearch {
     let mounts: Vec<(f64, f64)> =
         grid.stiffness.iter().flat_map(|&k| grid.damping.iter().map(move |&c| (k, c))).collect();
+    let decompositions = plant::timestepping::Decompositions::default();
     let points = parallel::map(jobs, &mounts, |&(k, c)| {
         let dir = out.join(format!("k{k:e}-c{c:e}"));
         let mut o = overrides.to_vec();
         o.extend(mount_overrides(k, c));
         let result = Scenario::load(file, &o)
             .map_err(anyhow::Error::from)
-            .and_then(|s| run::run(&s, None, file, &dir).map(|m| (m, s.actuator.stroke)));
+            .and_then(|s| run::run(&s, None, file, &dir, &decompositions).map(|m| (m, s.actuator.stroke)));
         match result {
             Ok((m, travel)) => MountPoint {
                 stiffness: k,

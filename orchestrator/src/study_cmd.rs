@@ -150,17 +150,18 @@ pub fn dispatch(args: StudyArgs) -> Result<(), Failure> {
         );
     }
     let cosim_runs = args.cosim;
-    let runner = move |s: &plant::scenario::Scenario,
-                       controller: Option<controller::ControllerConfig>,
-                       file: &Path,
-                       dir: &Path|
-          -> anyhow::Result<plant::metrics::RunMetrics> {
+    let decompositions = plant::timestepping::Decompositions::default();
+    let runner = |s: &plant::scenario::Scenario,
+                  controller: Option<controller::ControllerConfig>,
+                  file: &Path,
+                  dir: &Path|
+     -> anyhow::Result<plant::metrics::RunMetrics> {
         match controller {
             Some(config) if cosim_runs => {
                 let options = cosim::CosimOptions::lock_step(None, wait, std::time::Duration::from_secs(5));
                 cosim::run_two_process(s, config, file, dir, &options)
             }
-            controller => run::run(s, controller, file, dir),
+            controller => run::run(s, controller, file, dir, &decompositions),
         }
     };
     let stop = Arc::new(AtomicBool::new(false));

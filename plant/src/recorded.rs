@@ -6,8 +6,9 @@ use crate::closed_loop::{run_closed_loop_until, StopRequest};
 use crate::files::write_file;
 use crate::link::ControllerLink;
 use crate::record::{Recorder, Summary, Writing};
-use crate::rig::Rig;
+use crate::rig::{Rig, RigParameters};
 use crate::scenario::Scenario;
+use crate::timestepping::Decompositions;
 
 /// Why a recorded run stopped, and what it left.
 #[derive(Debug, thiserror::Error)]
@@ -60,6 +61,9 @@ pub struct RunFiles<'a> {
     pub transport: &'a str,
     /// On which thread the records are written.
     pub writing: Writing,
+    /// Where the rig's build takes a decomposition made before for the same rotor block (a
+    /// study's runs), and leaves its own.
+    pub decompositions: &'a Decompositions,
 }
 
 /// A run from start to end, the one path of the in-process mode and of the `rubsim-plant`
@@ -90,7 +94,7 @@ pub(crate) fn record_run<C: ControllerLink>(
 ) -> Result<Summary, RunFailure> {
     let out = files.out;
     let dir = || out.display().to_string();
-    let mut rig = Rig::from_scenario(s)?;
+    let mut rig = Rig::with_decompositions(&RigParameters::of(s), files.decompositions)?;
     let create = || -> std::io::Result<Recorder> {
         std::fs::create_dir_all(out)?;
         if !files.scenario_written {

@@ -24,8 +24,16 @@ fn chain(n: usize) -> LinearSystem {
 /// Steps with a force `bad` on DOF 0 from step index 3 on; the error the integrator gives.
 fn error_after_a_bad_force(n: usize, bad: f64) -> (StepError, usize) {
     let params = TimeSteppingParameters { dt: DT, ..Default::default() };
-    let mut sim = MoreauJean::with_forces(params, chain(n), vec![], vec![], SpinSchedule::Constant(0.0), &[0])
-        .expect("a chain the integrator takes");
+    let mut sim = MoreauJean::with_forces(
+        params,
+        chain(n),
+        vec![],
+        vec![],
+        SpinSchedule::Constant(0.0),
+        &[0],
+        &Default::default(),
+    )
+    .expect("a chain the integrator takes");
     let blocks = sim.modal_blocks().len();
     for k in 0..10 {
         let force = if k >= 3 { bad } else { 1.0 };

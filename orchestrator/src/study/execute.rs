@@ -21,7 +21,8 @@ use crate::signals::Interrupted;
 
 /// One run of a point: scenario, its controller (none for a passive ring), the scenario file and
 /// the run directory; the metrics or why it failed ([`Interrupted`] when a signal stopped it).
-pub type Runner = dyn Fn(&Scenario, Option<ControllerConfig>, &Path, &Path) -> anyhow::Result<RunMetrics> + Sync;
+pub type Runner<'a> =
+    dyn Fn(&Scenario, Option<ControllerConfig>, &Path, &Path) -> anyhow::Result<RunMetrics> + Sync + 'a;
 
 /// The I-th of N slices of a study: the points p with p mod N = I.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

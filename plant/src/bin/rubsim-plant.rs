@@ -256,6 +256,7 @@ fn main() -> ExitCode {
         scenario_file: label.as_ref(),
         transport: &transport,
         writing,
+        decompositions: &Default::default(),
     };
     let outcome = if args.realtime {
         let options = RealtimeOptions { miss_policy: args.miss, wait: mode, scheduling };

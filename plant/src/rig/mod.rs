@@ -23,7 +23,7 @@ use crate::linalg::block_diagonal;
 use crate::rotor::reduction::ReductionError;
 use crate::rotor::{dof, Disc, ReducedRotor, RotorDefinition, RotorError, RotorModel};
 use crate::scenario::Scenario;
-use crate::timestepping::{Excitation, LinearSystem, MoreauJean, PositionMap, StepError};
+use crate::timestepping::{whole_steps, Decompositions, Excitation, LinearSystem, MoreauJean, PositionMap, StepError};
 
 /// Why the rig could not be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -224,13 +224,17 @@ impl Rig {
 
     /// Assembles the rig: the reduced rotor and the ring as one linear system, the unbalance,
     /// the rotor–ring contact and (actuated) the ring's guidance and stops, the integrator at
-    /// rest, and the map to the node translations.
+    /// rest, and the map to the node translations. The rotor block is decomposed afresh.
     pub fn new(p: &RigParameters) -> Result<Self, RigError> {
+        Self::with_decompositions(p, &Decompositions::default())
+    }
+
+    /// [`Self::new`] taking the rotor block's decomposition from `decompositions` if one was
+    /// made there for the same map (a study's rigs of one rotor, speed and ΔtS).
+    pub fn with_decompositions(p: &RigParameters, decompositions: &Decompositions) -> Result<Self, RigError> {
         let dt = p.time_stepping.dt;
-        let steps = (p.dt_controller / dt).round();
-        if !(steps >= 1.0 && (p.dt_controller - steps * dt).abs() <= 1e-9 * p.dt_controller) {
-            return Err(RigError::NotMultiple { dt_controller: p.dt_controller, dt_plant: dt });
-        }
+        let steps = whole_steps(p.dt_controller, dt)
+            .ok_or(RigError::NotMultiple { dt_controller: p.dt_controller, dt_plant: dt })?;
         let (rotor, aux, reduced) = reduced_rotor(p)?;
         let r = reduced.dofs();
         let n = r + 2;
@@ -260,6 +264,7 @@ impl Rig {
             links,
             p.spin.clone(),
             &[ring_dofs.0, ring_dofs.1],
+            decompositions,
         )?;
         let node_translations = node_translation_map(&p.rotor, &rotor, &reduced, n);
         Ok(Self {
@@ -270,7 +275,7 @@ impl Rig {
             reduced,
             rotor_dofs,
             ring_dofs,
-            steps_per_period: steps as u64,
+            steps_per_period: steps,
             dt_controller: p.dt_controller,
             lag: actuator.map_or([1.0, 1.0], |a| [a.lag(0.5 * dt), a.lag(dt)]),
             actuator,

@@ -1,6 +1,7 @@
 //! Physical validation of a typed scenario: each rule names the key, the value and the rule.
 
 use super::{DampingKind, Scenario, ScenarioError};
+use crate::timestepping::whole_steps;
 
 fn invalid(key: impl Into<String>, value: impl std::fmt::Display, rule: &str) -> ScenarioError {
     ScenarioError::Invalid { key: key.into(), value: value.to_string(), rule: rule.into() }
@@ -32,10 +33,9 @@ const MAX_MU: f64 = 10.0;
 /// Most controller periods of one run (1e6 s at ΔtC = 1e-4 s).
 const MAX_PERIODS: f64 = 1e10;
 
-/// Whether `x` is an integer multiple of `unit` to 1e-9 relative.
+/// Whether `x` is a whole multiple N ≥ 1 of `unit` ([`whole_steps`]).
 fn is_multiple(x: f64, unit: f64) -> bool {
-    let n = (x / unit).round();
-    n >= 1.0 && (x - n * unit).abs() <= 1e-9 * x.abs()
+    whole_steps(x, unit).is_some()
 }
 
 impl Scenario {

@@ -8,13 +8,38 @@ use nalgebra::{Complex, DMatrix, DVector};
 
 type C64 = Complex<f64>;
 
-/// Decompositions made in this process, the newest last, each with the exact bits of its map
-/// (its dimensions first). The points of a study, the runs of `rubsim paper` and of a
-/// robustness map that change neither the rotor, its bearings, the speed nor ΔtS build the same
-/// rotor block, and its decomposition is 95 % of a rig's build.
-static MADE: Mutex<Vec<(Vec<u64>, Option<ModalForm>)>> = Mutex::new(Vec::new());
-/// Decompositions [`MADE`] keeps: the oldest goes first.
+/// Decompositions a caller keeps across the rigs it builds, the newest last, each with the
+/// exact bits of its map (its dimensions first). The points of a study that change neither the
+/// rotor, its bearings, the speed nor ΔtS build the same rotor block, and its decomposition is
+/// 95 % of a rig's build (12 ms of the reference rig's). Whoever builds the rigs holds it and
+/// passes it on; a rig built without one decomposes afresh.
+#[derive(Debug, Default)]
+pub struct Decompositions {
+    made: Mutex<Vec<(Vec<u64>, Option<ModalForm>)>>,
+}
+
+/// Decompositions a [`Decompositions`] keeps: the oldest goes first.
 const REMEMBERED: usize = 8;
+
+impl Decompositions {
+    /// [`ModalForm::new`] of `a`, or a copy of the decomposition of the same map made before:
+    /// the same bits, since [`ModalForm::new`] is a function of the bits of `a` alone.
+    pub fn of(&self, a: &DMatrix<f64>) -> Option<ModalForm> {
+        let key: Vec<u64> =
+            [a.nrows() as u64, a.ncols() as u64].into_iter().chain(a.iter().map(|x| x.to_bits())).collect();
+        let made = || self.made.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some((_, form)) = made().iter().find(|(k, _)| *k == key) {
+            return form.clone();
+        }
+        let form = ModalForm::new(a);
+        let mut made = made();
+        if made.len() == REMEMBERED {
+            made.remove(0);
+        }
+        made.push((key, form.clone()));
+        form
+    }
+}
 
 /// Largest accepted ‖A − V Λ V⁻¹‖_max / ‖A‖_max: the decomposition must reproduce the map to a
 /// few hundred roundings, or the block keeps the dense map.
@@ -48,24 +73,6 @@ pub struct ModalForm {
 }
 
 impl ModalForm {
-    /// [`Self::new`], or a copy of the decomposition of the same map made before in this process:
-    /// the same bits, since [`Self::new`] is a function of the bits of `a` alone.
-    pub fn of(a: &DMatrix<f64>) -> Option<Self> {
-        let key: Vec<u64> =
-            [a.nrows() as u64, a.ncols() as u64].into_iter().chain(a.iter().map(|x| x.to_bits())).collect();
-        let made = || MADE.lock().unwrap_or_else(PoisonError::into_inner);
-        if let Some((_, form)) = made().iter().find(|(k, _)| *k == key) {
-            return form.clone();
-        }
-        let form = Self::new(a);
-        let mut made = made();
-        if made.len() == REMEMBERED {
-            made.remove(0);
-        }
-        made.push((key, form.clone()));
-        form
-    }
-
     /// Diagonalises `a`; `None` if the Schur form fails, the eigenvalues do not pair, or the
     /// result misses [`RECONSTRUCTION_TOLERANCE`] or [`CONDITION_LIMIT`].
     pub fn new(a: &DMatrix<f64>) -> Option<Self> {
@@ -330,12 +337,14 @@ mod tests {
         b[(1, 2)] = f64::from_bits(b[(1, 2)].to_bits() + 1);
         let (fresh_a, fresh_b) = (ModalForm::new(&a), ModalForm::new(&b));
         assert_ne!(bits(&fresh_a), bits(&fresh_b));
+        let kept = Decompositions::default();
         for _ in 0..2 {
-            assert_eq!(bits(&ModalForm::of(&a)), bits(&fresh_a));
-            assert_eq!(bits(&ModalForm::of(&b)), bits(&fresh_b));
+            assert_eq!(bits(&kept.of(&a)), bits(&fresh_a));
+            assert_eq!(bits(&kept.of(&b)), bits(&fresh_b));
         }
+        assert_eq!(kept.made.lock().unwrap().len(), 2, "each map decomposed once");
         let jordan = DMatrix::from_row_slice(2, 2, &[0.9, 1.0, 0.0, 0.9]);
-        assert!(ModalForm::of(&jordan).is_none() && ModalForm::of(&jordan).is_none());
+        assert!(kept.of(&jordan).is_none() && kept.of(&jordan).is_none());
     }
 
     #[test]

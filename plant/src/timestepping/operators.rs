@@ -4,8 +4,10 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::banded::{half_bandwidth, BandedStep};
-use super::free_flight::{coupled_blocks, BlockOperators, ModalBlock};
-use super::{Excitation, FreeFlight, LinearSystem, StepError, BANDED_MIN_DOFS, MODAL_MAX_DOFS, MODAL_MIN_DOFS};
+use super::free_flight::{FreeFlight, BANDED_MIN_DOFS, MODAL_MAX_DOFS, MODAL_MIN_DOFS};
+use super::modal::Decompositions;
+use super::modal_block::{coupled_blocks, BlockOperators, ModalBlock};
+use super::{Excitation, LinearSystem, StepError};
 
 /// S⁻¹ by columns: every column (the dense operators), or only those at the DOFs links and
 /// forces read (the banded operators), which is all the laws and the forces take of it.
@@ -40,9 +42,6 @@ pub(super) struct Operators {
     pub(super) omega: f64,
     /// S⁻¹, S = M + ½Δt(C + ΩG) + ¼Δt² K.
     pub(super) s_inv: Inverse,
-    /// −Δt S⁻¹ [K | C + ΩG]: u_free = u_n + P [q_M; u_n] + Δt S⁻¹ f; `None` with a banded step,
-    /// which evaluates it as it goes.
-    pub(super) free_map: Option<DMatrix<f64>>,
     /// Δt S⁻¹ b for each excitation vector, in excitation order (x then y for rotating ones).
     pub(super) input_response: Vec<DVector<f64>>,
 }
@@ -55,13 +54,14 @@ fn excitation_vectors(excitations: &[Excitation]) -> impl Iterator<Item = &DVect
     })
 }
 
-/// The dense operators: S⁻¹ by an LU inverse, O(n³).
+/// The dense operators, S⁻¹ by an LU inverse, O(n³), and the dense free-flight map
+/// P = −Δt S⁻¹ [K | C + ΩG] (n × 2n): u_free = u_n + P [q_M; u_n] + Δt S⁻¹ f.
 pub(super) fn build_operators(
     system: &LinearSystem,
     excitations: &[Excitation],
     dt: f64,
     omega: f64,
-) -> Result<Operators, StepError> {
+) -> Result<(Operators, DMatrix<f64>), StepError> {
     let n = system.dofs();
     let d = &system.damping + &system.gyroscopic * omega;
     let s = &system.mass + &d * (0.5 * dt) + &system.stiffness * (0.25 * dt * dt);
@@ -71,7 +71,7 @@ pub(super) fn build_operators(
     kd.view_mut((0, n), (n, n)).copy_from(&d);
     let free_map = &s_inv * kd * (-dt);
     let input_response = excitation_vectors(excitations).map(|b| &s_inv * b * dt).collect();
-    Ok(Operators { omega, s_inv: Inverse::Dense(s_inv), free_map: Some(free_map), input_response })
+    Ok((Operators { omega, s_inv: Inverse::Dense(s_inv), input_response }, free_map))
 }
 
 /// The operators of a rig stepped banded throughout (`banded` over every DOF): S⁻¹'s columns at
@@ -100,7 +100,7 @@ pub(super) fn banded_operators(
         })
         .collect();
     let input_response = excitation_vectors(excitations).map(|b| DVector::from_vec(solve(b.as_slice())) * dt).collect();
-    Operators { omega, s_inv: Inverse::Columns(columns), free_map: None, input_response }
+    Operators { omega, s_inv: Inverse::Columns(columns), input_response }
 }
 
 /// The blocks of coupled DOFs with between [`MODAL_MIN_DOFS`] and [`MODAL_MAX_DOFS`] DOFs: the
@@ -111,30 +111,27 @@ pub(super) fn modal_candidates(system: &LinearSystem) -> Vec<Vec<usize>> {
 }
 
 /// The `candidates` whose step map diagonalises cleanly, in modal coordinates, from dense
-/// operators (none from banded ones); `read` are the DOFs links and forces use.
+/// operators and their map `free_map` (none from banded ones); `read` are the DOFs links and
+/// forces use; a decomposition made before for the same map is taken from `decompositions`.
 pub(super) fn modal_blocks(
     candidates: &[Vec<usize>],
-    ops: &Operators,
+    (ops, free_map): (&Operators, &DMatrix<f64>),
     mass_inv: &DMatrix<f64>,
     dt: f64,
     read: &[usize],
+    decompositions: &Decompositions,
 ) -> Vec<ModalBlock> {
-    let (Inverse::Dense(s_inv), Some(free_map)) = (&ops.s_inv, &ops.free_map) else {
+    let Inverse::Dense(s_inv) = &ops.s_inv else {
         return Vec::new();
     };
     candidates
         .iter()
         .filter_map(|dofs| {
             let read: Vec<usize> = read.iter().copied().filter(|d| dofs.binary_search(d).is_ok()).collect();
-            ModalBlock::new(&BlockOperators {
-                dofs,
-                read: &read,
-                free_map,
-                s_inv,
-                mass_inv,
-                excitation: &ops.input_response,
-                dt,
-            })
+            ModalBlock::new(
+                &BlockOperators { dofs, read: &read, free_map, s_inv, mass_inv, excitation: &ops.input_response, dt },
+                decompositions,
+            )
         })
         .collect()
 }

@@ -3,6 +3,17 @@
 use super::FreeFlight;
 use crate::contact::SolverParameters;
 
+/// Relative tolerance of a whole multiple ([`whole_steps`]) [-].
+const WHOLE_MULTIPLE_TOLERANCE: f64 = 1e-9;
+
+/// The number N ≥ 1 of steps `step` in `span` when `span` is a whole multiple of it to 1e-9
+/// relative: the one rule for ΔtC = N ΔtS, t_end = K ΔtC and an FMU's communication step h =
+/// N ΔtS. `None` otherwise, and for a span or step that is not finite.
+pub fn whole_steps(span: f64, step: f64) -> Option<u64> {
+    let n = (span / step).round();
+    (n >= 1.0 && (span - n * step).abs() <= WHOLE_MULTIPLE_TOLERANCE * span.abs()).then_some(n as u64)
+}
+
 /// Parameters of the time-stepping scheme (rapier's `IntegrationParameters` shape).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TimeSteppingParameters {

@@ -1,12 +1,12 @@
-//! Steps 3, 4 and 6 of a Moreau–Jean step (docs/numerics.md): the active set at the midpoint,
-//! the Delassus problem and its prox solution, and the drift projection. Everything here lives
+//! Steps 3–6 of a Moreau–Jean step on the live space (docs/numerics.md): the active set at the
+//! midpoint, the Delassus problem and its prox solution, the impulses' response, and the drift
+//! projection. Everything here lives
 //! on the live DOFs (the dense DOFs and the DOFs links read): vectors over them, indexed by
-//! their position in `MoreauJean::live` and padded with zeros to whole lanes of four
+//! their position among the live DOFs and padded with zeros to whole lanes of four
 //! ([`LiveSpace`]), so that S⁻¹ w, G = Wᵀ S⁻¹ W and b are lane-wide products.
 
-use super::gaps::{Gap, LinkSet};
 use super::kernels::{axpy_lanes, dot_lanes, zero_lanes};
-use super::{LinkImpulse, MoreauJean, StepError};
+use super::{LinkImpulse, MoreauJean, StepError, StepOperators};
 use crate::contact::{ActiveLaw, DelassusProblem, LinkInput, SparseRow};
 use crate::linalg::{Count, Fixed};
 
@@ -121,105 +121,97 @@ struct Rows<'a> {
     rheonomic: &'a [f64],
 }
 
-impl MoreauJean {
+impl StepOperators {
     /// S⁻¹ and M⁻¹ on the live DOFs from the operators, in the columns of the read DOFs: the
     /// only ones the laws and the projection take (their rows' entries are links' DOFs).
     pub(super) fn live_operators(&mut self) {
-        let (n, w) = (self.q.len(), self.space.width);
+        let (n, w) = (self.mass_inv.nrows(), self.space.width);
         for &dj in &self.read {
             let j = self.live_at[dj];
-            let (s_inv, m_inv) = (self.ops.s_inv.column(dj), &self.mass_inv.as_slice()[dj * n..(dj + 1) * n]);
+            let (s_inv, m_inv) = (self.at_spin.s_inv.column(dj), &self.mass_inv.as_slice()[dj * n..(dj + 1) * n]);
             for (i, &di) in self.live.iter().enumerate() {
                 self.space.s_inv[j * w + i] = s_inv[di];
                 self.space.mass_inv[j * w + i] = m_inv[di];
             }
         }
     }
+}
 
+impl MoreauJean {
     /// Collects the closed links at the midpoint, builds G = Wᵀ S⁻¹ W and b, and solves for Λ.
     pub(super) fn solve_laws(&mut self, omega: f64, t_n: f64) -> Result<(), StepError> {
-        let n = self.q.len();
-        self.active_links.clear();
-        self.laws.clear();
-        self.rows.clear();
-        self.rheonomic.clear();
-        let input = LinkInput { q: &self.qu[..n], spin: omega };
-        for (index, (link, gap)) in self.links.iter().zip(&self.gaps).enumerate() {
+        let n = self.state.q.len();
+        let (ops, scratch, state) = (&mut self.operators, &mut self.scratch, &mut self.state);
+        scratch.active_links.clear();
+        scratch.laws.clear();
+        scratch.rows.clear();
+        scratch.rheonomic.clear();
+        let input = LinkInput { q: &scratch.qu[..n], spin: omega };
+        for (index, (link, gap)) in self.links.iter().zip(&ops.gaps).enumerate() {
             if gap.at(link.as_ref(), &input).is_some_and(|g| g > self.params.gap_tolerance) {
-                self.results[index] = LinkImpulse::default();
+                state.results[index] = LinkImpulse::default();
                 continue;
             }
             let c = link.constraint(&input);
-            let first_row = self.rows.len();
+            let first_row = scratch.rows.len();
             for r in 0..c.law.rows() {
-                self.rows.push(c.rows[r]);
-                self.rheonomic.push(c.rheonomic[r]);
+                scratch.rows.push(c.rows[r]);
+                scratch.rheonomic.push(c.rheonomic[r]);
             }
-            self.active_links.push(index);
-            self.laws.push(ActiveLaw { law: c.law, first_row });
+            scratch.active_links.push(index);
+            scratch.laws.push(ActiveLaw { law: c.law, first_row });
         }
-        let m = self.rows.len();
+        let m = scratch.rows.len();
         if m == 0 {
             return Ok(());
         }
-        self.stats.steps_with_laws += 1;
-        self.problem.reset(m);
-        for (&d, (uf, u)) in self.live.iter().zip(self.space.u_free.iter_mut().zip(self.space.u.iter_mut())) {
-            (*uf, *u) = (self.u_free[d], self.u[d]);
+        state.stats.steps_with_laws += 1;
+        scratch.problem.reset(m);
+        let space = &mut ops.space;
+        for (&d, (uf, u)) in ops.live.iter().zip(space.u_free.iter_mut().zip(space.u.iter_mut())) {
+            (*uf, *u) = (scratch.u_free[d], state.u[d]);
         }
-        let (rows, live_at, p) = (Rows { w: &self.rows, rheonomic: &self.rheonomic }, &self.live_at, &mut self.problem);
+        let (rows, live_at, p) =
+            (Rows { w: &scratch.rows, rheonomic: &scratch.rheonomic }, &ops.live_at, &mut scratch.problem);
         // The rig's problems (one lane, one to four rows) with their counts constants.
-        match (m, self.space.width) {
-            (1, 4) => self.space.assemble(Fixed::<1>, Fixed::<1>, rows, live_at, p),
-            (2, 4) => self.space.assemble(Fixed::<2>, Fixed::<1>, rows, live_at, p),
-            (3, 4) => self.space.assemble(Fixed::<3>, Fixed::<1>, rows, live_at, p),
-            (4, 4) => self.space.assemble(Fixed::<4>, Fixed::<1>, rows, live_at, p),
-            (m, width) => self.space.assemble(m, width / 4, rows, live_at, p),
+        match (m, space.width) {
+            (1, 4) => space.assemble(Fixed::<1>, Fixed::<1>, rows, live_at, p),
+            (2, 4) => space.assemble(Fixed::<2>, Fixed::<1>, rows, live_at, p),
+            (3, 4) => space.assemble(Fixed::<3>, Fixed::<1>, rows, live_at, p),
+            (4, 4) => space.assemble(Fixed::<4>, Fixed::<1>, rows, live_at, p),
+            (m, width) => space.assemble(m, width / 4, rows, live_at, p),
         }
         // Warm start from each link's impulses of its last active step.
-        for (&index, law) in self.active_links.iter().zip(&self.laws) {
+        for (&index, law) in scratch.active_links.iter().zip(&scratch.laws) {
             for r in 0..law.law.rows() {
-                self.problem.impulse[law.first_row + r] = self.results[index].impulse[r];
+                scratch.problem.impulse[law.first_row + r] = state.results[index].impulse[r];
             }
         }
-        let solved = self.problem.solve(&self.laws, self.params.dt, &self.params.solver);
+        let solved = scratch.problem.solve(&scratch.laws, self.params.dt, &self.params.solver);
         match solved {
             Ok(iterations) => {
-                self.stats.iterations += iterations as u64;
-                self.stats.max_iterations = self.stats.max_iterations.max(iterations);
+                state.stats.iterations += iterations as u64;
+                state.stats.max_iterations = state.stats.max_iterations.max(iterations);
             }
             Err(e) => {
                 return Err(StepError::NotConverged {
                     time: t_n,
-                    step: self.step,
-                    link: self.links[self.active_links[e.law]].name().to_string(),
+                    step: state.step,
+                    link: self.links[scratch.active_links[e.law]].name().to_string(),
                     iterations: e.iterations,
                     velocity: e.velocity,
                     impulse: e.impulse,
                 })
             }
         }
-        for (&index, law) in self.active_links.iter().zip(&self.laws) {
+        for (&index, law) in scratch.active_links.iter().zip(&scratch.laws) {
             let mut impulse = [0.0; 2];
             for (r, value) in impulse.iter_mut().enumerate().take(law.law.rows()) {
-                *value = self.problem.impulse[law.first_row + r];
+                *value = scratch.problem.impulse[law.first_row + r];
             }
-            self.results[index] = LinkImpulse { active: true, impulse };
+            state.results[index] = LinkImpulse { active: true, impulse };
         }
         Ok(())
-    }
-
-    /// Which links a projection of each link moves: per link a, the unilateral links b ≠ a to
-    /// whose DOFs M⁻¹ couples a DOF of a.
-    pub(super) fn projection_couples(&self) -> Vec<LinkSet> {
-        let dofs: Vec<Vec<usize>> = self.links.iter().map(|l| l.dofs()).collect();
-        let k = dofs.len();
-        let couples = |a: usize, b: usize| {
-            b != a
-                && self.gaps[b] != Gap::Never
-                && dofs[a].iter().any(|&i| dofs[b].iter().any(|&j| self.mass_inv[(j, i)] != 0.0))
-        };
-        (0..k).map(|a| LinkSet::from_fn(k, |b| couples(a, b))).collect()
     }
 
     /// Mass-weighted projection of every penetrated unilateral link: Δq = −g M⁻¹w / (wᵀM⁻¹w),
@@ -228,31 +220,32 @@ impl MoreauJean {
     /// looked at again for its own projection: that is exact to first order, its residual
     /// O(|Δq|²/δ0) (docs/numerics.md, "Drift projection").
     pub(super) fn project(&mut self, omega: f64) {
+        let ops = &mut self.operators;
         let mut projected = false;
-        let mut unchecked = self.unilateral;
+        let mut unchecked = ops.unilateral;
         for _sweep in 0..3 {
             let mut any = false;
             let mut from = 0;
             while let Some(a) = unchecked.take_from(from) {
                 from = a + 1;
-                let (link, input) = (self.links[a].as_ref(), LinkInput { q: &self.q, spin: omega });
-                let Some(gap) = self.gaps[a].at(link, &input).filter(|&g| g < 0.0) else {
+                let (link, input) = (self.links[a].as_ref(), LinkInput { q: &self.state.q, spin: omega });
+                let Some(gap) = ops.gaps[a].at(link, &input).filter(|&g| g < 0.0) else {
                     continue;
                 };
                 let w = link.constraint(&input).rows[0];
-                let space = &mut self.space;
+                let space = &mut ops.space;
                 let weight = match space.width {
-                    4 => space.mass_response(Fixed::<1>, &w, &self.live_at),
-                    width => space.mass_response(width / 4, &w, &self.live_at),
+                    4 => space.mass_response(Fixed::<1>, &w, &ops.live_at),
+                    width => space.mass_response(width / 4, &w, &ops.live_at),
                 };
                 let scale = -gap / weight;
-                for (&i, &x) in self.live.iter().zip(&space.m_inv_w) {
-                    self.q[i] += scale * x;
+                for (&i, &x) in ops.live.iter().zip(&space.m_inv_w) {
+                    self.state.q[i] += scale * x;
                 }
-                for b in &mut self.modal {
+                for b in self.flight.blocks_mut() {
                     b.shift(w.entries().map(|(d, coeff)| (d, scale * coeff)));
                 }
-                unchecked.insert_all(self.projection_couples[a]);
+                unchecked.insert_all(ops.projection_couples[a]);
                 any = true;
             }
             if !any {
@@ -261,28 +254,29 @@ impl MoreauJean {
             projected = true;
         }
         if projected {
-            self.stats.projections += 1;
+            self.state.stats.projections += 1;
         }
     }
 
     /// Step 5 on the live DOFs: u = u_free + Σ Λ_r S⁻¹ w_r, and W Λ into `generalised_impulse`
     /// for the modal blocks (overwritten on every live DOF).
     pub(super) fn apply_impulses(&mut self) {
-        let space = &mut self.space;
-        if self.rows.is_empty() {
-            for &i in &self.live {
-                self.u[i] = self.u_free[i];
+        let (ops, scratch, state) = (&mut self.operators, &mut self.scratch, &mut self.state);
+        let space = &mut ops.space;
+        if scratch.rows.is_empty() {
+            for &i in &ops.live {
+                state.u[i] = scratch.u_free[i];
             }
             return;
         }
-        let impulse = &self.problem.impulse[..self.rows.len()];
+        let impulse = &scratch.problem.impulse[..scratch.rows.len()];
         match space.width {
             4 => space.add_responses(Fixed::<1>, impulse),
             width => space.add_responses(width / 4, impulse),
         }
-        for (at, &i) in self.live.iter().enumerate() {
-            self.u[i] = space.u_free[at];
-            self.generalised_impulse[i] = space.impulse[at];
+        for (at, &i) in ops.live.iter().enumerate() {
+            state.u[i] = space.u_free[at];
+            scratch.generalised_impulse[i] = space.impulse[at];
         }
     }
 }
