@@ -167,7 +167,7 @@ fn two_identical_active_runs_are_bit_identical() {
 fn the_controllers_magnet_model_is_the_plants_law_on_the_reference_rig() {
     let s = scenario(ACTIVE, &[]);
     let model = two_phase(&s).model;
-    let physics = plant::actuator::ActuatorParameters::of(&s.actuator);
+    let physics = plant::rig::actuator_parameters(&s.actuator);
     for i in -20..=20 {
         for x in -20..=20 {
             let (current, position) = (i as f64 * s.actuator.bias_current / 20.0, x as f64 * s.actuator.stroke / 20.0);

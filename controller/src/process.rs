@@ -1,46 +1,21 @@
-//! What a controller process is given: the parameter file the orchestrator writes, and its
-//! command line (the contract for any controller binary, README "Writing a controller").
+//! A controller as a process (feature `ipc`): its command line, the contract for any controller
+//! binary (README "Writing a controller"), and the common life of one over iceoryx2.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use serde::{Deserialize, Serialize};
-
 use protocol::ipc::{serve, Hello, Timeouts};
 use protocol::{ActuatorCommand, SensorFrame};
 
-use crate::two_phase::ControllerConfig;
-
-/// The parameter file `--params FILE` (TOML).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ControllerFile {
-    /// Periods to answer, k = 0..periods.
-    pub periods: u64,
-    /// The controller's configuration (ΔtC, δ0, tuning, actuator model).
-    pub config: ControllerConfig,
-}
+use crate::params_file::ControllerFile;
 
 impl ControllerFile {
-    /// Reads and checks a parameter file.
-    pub fn read(path: &std::path::Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        let file: Self = toml::from_str(&text).map_err(|e| format!("{}: {}", path.display(), e.message()))?;
-        file.config.parameters.validate().map_err(|e| format!("{}: {e}", path.display()))?;
-        Ok(file)
-    }
-
     /// Reads `--params` for the binary `name`, or says why not (exit code 2).
     pub fn read_for(name: &str, args: &ControllerArgs) -> Result<Self, ExitCode> {
         Self::read(&args.params).map_err(|e| {
             eprintln!("{name}: {e}");
             ExitCode::from(2)
         })
-    }
-
-    /// The file's text.
-    pub fn to_toml(&self) -> String {
-        toml::to_string(self).expect("a controller file always serialises")
     }
 }
 

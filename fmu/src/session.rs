@@ -6,11 +6,11 @@ use std::path::{Path, PathBuf};
 
 use plant::rig::Rig;
 use plant::scenario::{Mode, Scenario, ScenarioError};
+use plant::timestepping::whole_steps;
 use protocol::ActuatorCommand;
 
-/// Relative tolerance on h/ΔtS being a whole number, and on the master's communication point
-/// matching the FMU's own time.
-const WHOLE_STEP_TOLERANCE: f64 = 1e-9;
+/// Relative tolerance on the master's communication point matching the FMU's own time.
+const TIME_TOLERANCE: f64 = 1e-9;
 
 /// The scenario file inside the archive's `resources/`, used while the `scenario` parameter is
 /// empty.
@@ -244,7 +244,7 @@ impl Session {
     pub fn step(&mut self, t: f64, h: f64, current: [f64; 2], now: Overrides) -> Result<Outputs, FmuError> {
         let n = self.whole_steps(h)?;
         let own = self.time();
-        if !(t - own).abs().le(&(WHOLE_STEP_TOLERANCE * own.abs().max(h))) {
+        if !(t - own).abs().le(&(TIME_TOLERANCE * own.abs().max(h))) {
             return Err(FmuError::Invalid {
                 name: "currentCommunicationPoint",
                 value: t.to_string(),
@@ -289,20 +289,15 @@ impl Session {
 
     /// The number of plant steps in `h`, which must be a whole multiple of ΔtS.
     fn whole_steps(&self, h: f64) -> Result<u64, FmuError> {
-        let ratio = h / self.dt_plant;
-        let n = ratio.round();
-        if h.is_finite() && n >= 1.0 && (ratio - n).abs() <= WHOLE_STEP_TOLERANCE * ratio {
-            Ok(n as u64)
-        } else {
-            Err(FmuError::Invalid {
-                name: "communicationStepSize",
-                value: h.to_string(),
-                rule: format!(
-                    "must be a whole multiple (≥ 1) of the plant step timing.dt_plant = {} s (h/ΔtS = {ratio})",
-                    self.dt_plant
-                ),
-            })
-        }
+        whole_steps(h, self.dt_plant).ok_or_else(|| FmuError::Invalid {
+            name: "communicationStepSize",
+            value: h.to_string(),
+            rule: format!(
+                "must be a whole multiple (≥ 1) of the plant step timing.dt_plant = {} s (h/ΔtS = {})",
+                self.dt_plant,
+                h / self.dt_plant
+            ),
+        })
     }
 }
 

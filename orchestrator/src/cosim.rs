@@ -14,8 +14,8 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use anyhow::Context;
-use controller::process::ControllerFile;
 use controller::ControllerConfig;
+use controller::ControllerFile;
 use plant::metrics::RunMetrics;
 use plant::record::Summary;
 use plant::scenario::Scenario;

@@ -17,16 +17,6 @@ pub struct ActuatorParameters {
 }
 
 impl ActuatorParameters {
-    /// The magnet and amplifier values of a scenario's `[actuator]` section.
-    pub fn of(a: &crate::scenario::Actuator) -> Self {
-        Self {
-            air_gap: a.air_gap,
-            bias_current: a.bias_current,
-            force_constant: a.force_constant,
-            amplifier_time_constant: a.amplifier_time_constant,
-        }
-    }
-
     /// F = k_m [(i0 + i)²/(s0 − x)² − (i0 − i)²/(s0 + x)²] [N], + towards +x.
     pub fn force(&self, current: f64, x: f64) -> f64 {
         let (i0, s0) = (self.bias_current, self.air_gap);

@@ -213,7 +213,6 @@ fn rig_parameters_that_make_no_rig_are_errors_that_name_the_cause() {
 #[test]
 fn the_actuator_force_is_the_magnet_law_at_the_coil_current_and_ring_position() {
     use protocol::ActuatorCommand;
-    use rubsim_plant::actuator::ActuatorParameters;
     let command = ActuatorCommand { k: 0, current_x: 0.4, current_y: -0.25, phase: 0 };
     let s = scenario(&["mode=\"active\""]);
     let mut rig = Rig::from_scenario(&s).unwrap();
@@ -222,7 +221,7 @@ fn the_actuator_force_is_the_magnet_law_at_the_coil_current_and_ring_position() 
     for _ in 0..3 {
         rig.step_period().unwrap();
     }
-    let act = ActuatorParameters::of(&s.actuator);
+    let act = rubsim_plant::rig::actuator_parameters(&s.actuator);
     let [ix, iy] = rig.coil_current();
     let q = rig.integrator().q();
     let (x, y) = (q[rig.ring_dofs().0], q[rig.ring_dofs().1]);

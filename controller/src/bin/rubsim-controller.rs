@@ -5,7 +5,8 @@
 use std::process::ExitCode;
 
 use clap::Parser;
-use rubsim_controller::process::{run, ControllerArgs, ControllerFile};
+use rubsim_controller::process::{run, ControllerArgs};
+use rubsim_controller::ControllerFile;
 use rubsim_controller::ControllerState;
 
 fn main() -> ExitCode {

@@ -11,7 +11,8 @@ mod parameters;
 
 pub use modes::RotorModes;
 pub use parameters::{
-    rotor_definition, rpm_to_rad_per_s, spin_schedule, time_stepping_parameters, ActuatedRing, RigParameters, RingMount,
+    actuator_parameters, rotor_definition, rpm_to_rad_per_s, spin_schedule, time_stepping_parameters, ActuatedRing,
+    RigParameters, RingMount,
 };
 
 use nalgebra::{DMatrix, DVector};

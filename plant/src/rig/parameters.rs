@@ -84,7 +84,7 @@ impl RigParameters {
         let mount = match s.mode {
             Mode::Passive => RingMount::Passive { stiffness: s.ring.mount_stiffness, damping: s.ring.mount_damping },
             Mode::Active => RingMount::Actuated(ActuatedRing {
-                magnets: ActuatorParameters::of(&s.actuator),
+                magnets: actuator_parameters(&s.actuator),
                 return_stiffness: s.actuator.return_stiffness,
                 guidance_friction: s.actuator.guidance_friction,
                 stroke: s.actuator.stroke,
@@ -114,6 +114,16 @@ impl RigParameters {
             time_stepping: time_stepping_parameters(s),
             dt_controller: s.timing.dt_controller,
         }
+    }
+}
+
+/// The magnet and amplifier values of a scenario's `[actuator]` section.
+pub fn actuator_parameters(a: &crate::scenario::Actuator) -> ActuatorParameters {
+    ActuatorParameters {
+        air_gap: a.air_gap,
+        bias_current: a.bias_current,
+        force_constant: a.force_constant,
+        amplifier_time_constant: a.amplifier_time_constant,
     }
 }
 

@@ -109,3 +109,22 @@ pub struct Statistics {
     /// Steps after which positions were projected.
     pub projections: u64,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::whole_steps;
+
+    #[test]
+    fn a_whole_multiple_is_counted_to_its_tolerance() {
+        assert_eq!(whole_steps(1e-4, 1e-5), Some(10));
+        assert_eq!(whole_steps(8.0, 1e-4), Some(80_000));
+        assert_eq!(whole_steps(1e-4 * (1.0 + 5e-10), 1e-5), Some(10), "within 1e-9");
+        assert_eq!(whole_steps(1e-4 * (1.0 + 2e-9), 1e-5), None, "beyond 1e-9");
+        assert_eq!(whole_steps(1.5e-5, 1e-5), None);
+        assert_eq!(whole_steps(0.4e-5, 1e-5), None, "less than one step");
+        for bad in [f64::NAN, f64::INFINITY, -1e-4, 0.0] {
+            assert_eq!(whole_steps(bad, 1e-5), None, "{bad}");
+            assert_eq!(whole_steps(1e-4, bad), None, "step {bad}");
+        }
+    }
+}
