@@ -111,6 +111,8 @@ fn paper_searches_the_soft_mount_and_writes_the_table_and_every_figure() {
         "paper",
         "--out",
         dir.to_str().unwrap(),
+        "--map",
+        MAP,
         "--baseline",
         PASSIVE,
         "--active",
@@ -133,13 +135,16 @@ fn paper_searches_the_soft_mount_and_writes_the_table_and_every_figure() {
     assert!(o.status.success(), "{}", stderr(&o));
     let table = String::from_utf8_lossy(&o.stdout);
     assert!(table.contains("against stiff ring:") && table.contains("against soft mount"), "{table}");
-    let search = json(&dir.join("soft-mount/search.json"));
-    assert_eq!(search["points"].as_array().unwrap().len(), 2);
-    // The stiff 1e6 N/m mount whirls backward like the stiff ring; the soft one is the best.
-    assert_eq!(search["best"], 0, "{search}");
+    // The search is a study of the map's passive bases at the reference point: the stiff ring
+    // and the two mounts, each a point with its run.
+    let search = json(&dir.join("soft-mount/study.json"));
+    assert_eq!(search["points"], 3, "{search}");
     let c = json(&dir.join("comparison.json"));
     let labels: Vec<&str> = c["columns"].as_array().unwrap().iter().map(|c| c["label"].as_str().unwrap()).collect();
+    // The stiff 1e6 N/m mount whirls backward like the stiff ring; the soft one is the strongest.
     assert_eq!(labels, ["stiff ring", "soft mount 9e4/8.5e2", "active-500rpm", "active-extended-500rpm"]);
+    let dirs: Vec<&str> = c["columns"].as_array().unwrap().iter().map(|c| c["dir"].as_str().unwrap()).collect();
+    assert!(dirs[..2].iter().all(|d| d.contains("soft-mount/points/")), "{dirs:?}");
     for f in [
         "fig1-contact-force.svg",
         "fig1b-contact-force-without-stiff-ring.svg",
@@ -164,7 +169,7 @@ fn paper_searches_the_soft_mount_and_writes_the_table_and_every_figure() {
 #[test]
 fn robustness_prints_a_table_per_configuration_and_the_points_each_passes() {
     let dir = temp_dir("robustness");
-    let o = rubsim(&[
+    let args = [
         "robustness",
         "--out",
         dir.to_str().unwrap(),
@@ -184,7 +189,8 @@ fn robustness_prints_a_table_per_configuration_and_the_points_each_passes() {
         "timing.t_end=0.6",
         "--set",
         "metrics.steady_window=0.3",
-    ]);
+    ];
+    let o = rubsim(&args);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(
@@ -192,11 +198,11 @@ fn robustness_prints_a_table_per_configuration_and_the_points_each_passes() {
         "{out}"
     );
     let r = json(&dir.join("robustness.json"));
-    // The map is the study file's: F_u × μ of studies/robustness-map.toml.
-    assert_eq!(r["map"]["forces"], serde_json::json!([10.0, 20.0, 30.0, 40.0]));
-    assert_eq!(r["map"]["frictions"], serde_json::json!([0.2, 0.3, 0.5]));
-    let configurations = r["map"]["configurations"].as_array().unwrap();
-    let labels: Vec<&str> = configurations.iter().map(|c| c["configuration"]["label"].as_str().unwrap()).collect();
+    // The map is the study file's: F_u × μ of studies/robustness-map.toml, run as that study.
+    assert_eq!(r["conditions"], serde_json::json!(["unbalance.force", "contact.mu"]));
+    assert!(dir.join("study.csv").is_file() && dir.join("study.json").is_file());
+    let configurations = r["configurations"].as_array().unwrap();
+    let labels: Vec<&str> = configurations.iter().map(|c| c["label"].as_str().unwrap()).collect();
     assert_eq!(labels, ["stiff ring", "soft mount 9e4/8.5e2", "active-500rpm", "active-extended-500rpm"]);
     for c in configurations {
         let points = c["points"].as_array().unwrap();
@@ -204,13 +210,23 @@ fn robustness_prints_a_table_per_configuration_and_the_points_each_passes() {
         let passed = points.iter().filter(|p| p["verdict"]["success"] == true).count();
         assert_eq!(c["passed"], passed);
         // Each table's header line, and every point's run directory.
-        assert!(out.contains(&format!("{} (", c["configuration"]["label"].as_str().unwrap())));
-        assert!(points.iter().all(|p| Path::new(p["dir"].as_str().unwrap()).join("summary.json").is_file()));
+        assert!(out.contains(&format!("{} (", c["label"].as_str().unwrap())));
+        assert!(points.iter().all(|p| dir.join(p["dir"].as_str().unwrap()).join("summary.json").is_file()));
     }
     // Half a second after the onset the stiff ring already whirls backward wherever μ ≥ 0.3.
     let stiff = configurations[0]["points"].as_array().unwrap();
+    let mu = |p: &serde_json::Value| p["conditions"][1]["value"].as_f64().unwrap();
     assert!(stiff
         .iter()
-        .filter(|p| p["mu"].as_f64().unwrap() >= 0.3)
+        .filter(|p| mu(p) >= 0.3)
         .all(|p| { p["metrics"]["whirl"]["contact"]["direction"] == "backward" && p["verdict"].is_null() }));
+    // Run again, the map resumes as any study does: every point kept, the same table.
+    let again = rubsim(&args);
+    assert!(again.status.success(), "{}", stderr(&again));
+    assert!(
+        stderr(&again).contains("resuming, 48 finished points kept, 0 cut off and rerun, 0 to run"),
+        "{}",
+        stderr(&again)
+    );
+    assert_eq!(json(&dir.join("robustness.json")), r);
 }

@@ -206,7 +206,8 @@ fn a_signal_stops_the_paper_after_its_cosimulations() {
         ["passive", "active"].map(|m| format!("{}/../scenarios/{name}-{m}.toml", env!("CARGO_MANIFEST_DIR")))
     };
     let (run_up, coast_down) = (pair("run-up"), pair("coast-down"));
-    let args = ["paper", "--out", out.to_str().unwrap(), "--baseline", &baseline, "--active", &active];
+    let map = format!("{}/../studies/robustness-map.toml", env!("CARGO_MANIFEST_DIR"));
+    let args = ["paper", "--out", out.to_str().unwrap(), "--map", &map, "--baseline", &baseline, "--active", &active];
     let pairs = ["--run-up", &run_up[0], &run_up[1], "--coast-down", &coast_down[0], &coast_down[1]];
     let search = ["--mount-stiffness", "1e5", "--mount-damping", "1000", "--jobs", "1"];
     let child = spawn(&[&args[..], &pairs, &search].concat());

@@ -134,12 +134,12 @@ fn every_hostile_input_exits_2_naming_what_is_wrong_without_a_panic() {
     cases.push(case("--out cannot be created", &["run", PASSIVE, "--out", "/proc/rubsim/out"], &["/proc/rubsim/out"]));
     cases.push(case(
         "no jobs",
-        &["paper", "--out", &out, "--baseline", PASSIVE, "--active", ACTIVE, "--jobs", "0"],
+        &["paper", "--out", &out, "--map", MAP, "--baseline", PASSIVE, "--active", ACTIVE, "--jobs", "0"],
         &["--jobs"],
     ));
     cases.push(case(
         "negative mount stiffness",
-        &["paper", "--out", &out, "--baseline", PASSIVE, "--active", ACTIVE, "--mount-stiffness", "-1"],
+        &["paper", "--out", &out, "--map", MAP, "--baseline", PASSIVE, "--active", ACTIVE, "--mount-stiffness", "-1"],
         &["--mount-stiffness"],
     ));
     cases.push(case(
@@ -166,7 +166,7 @@ fn every_hostile_input_exits_2_naming_what_is_wrong_without_a_panic() {
     ));
     cases.push(case(
         "active baseline",
-        &["paper", "--out", &out, "--baseline", ACTIVE, "--active", ACTIVE],
+        &["paper", "--out", &out, "--map", MAP, "--baseline", ACTIVE, "--active", ACTIVE],
         &["--baseline"],
     ));
     let plot = dir.join("c.svg").display().to_string();

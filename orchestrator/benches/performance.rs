@@ -231,8 +231,15 @@ fn inline_wall() -> f64 {
     let best = (0..3)
         .map(|_| {
             let config = rubsim_orchestrator::setup::controller_config(&s).expect("controller");
-            rubsim_orchestrator::run::run_writing(&s, config, &file, &out, Writing::Inline, &Default::default())
-                .expect("run");
+            rubsim_orchestrator::in_process::run_scenario_writing(
+                &s,
+                config,
+                &file,
+                &out,
+                Writing::Inline,
+                &Default::default(),
+            )
+            .expect("run");
             plant::record::Summary::read(&out).expect("summary").performance.wall_s
         })
         .fold(f64::INFINITY, f64::min);

@@ -10,6 +10,7 @@ use plant::scenario::{Mode, Scenario};
 use serde::Serialize;
 
 use crate::criteria::{Verdict, PAPER};
+use crate::report::whirl_ratio;
 
 /// Why a set of run directories cannot be compared (bad input: exit code 2).
 #[derive(Debug, thiserror::Error)]
@@ -251,13 +252,6 @@ fn steady(value: f64, steady: bool) -> String {
     format!("{value:.3}{}", if steady { " " } else { "*" })
 }
 
-fn whirl_cell(w: &plant::metrics::Whirl) -> String {
-    match w.ratio_to_spin {
-        Some(r) => format!("{:+.2} ({:+.3}){}", w.frequency_hz.value, r, if w.frequency_hz.steady { " " } else { "*" }),
-        None => "none".into(),
-    }
-}
-
 impl Comparison {
     /// Prints the table: one column per run, then the reductions against each baseline.
     pub fn print(&self) {
@@ -307,8 +301,8 @@ impl Comparison {
             }),
         );
         row("ring travel per axis, peak [mm]", each(&|c| format!("{:.3} ", 1e3 * c.metrics.ring.ring_peak_axis_m)));
-        row("whirl of r_r [Hz] (×spin)", each(&|c| whirl_cell(&c.metrics.whirl.rotor)));
-        row("whirl of r_r − r_a [Hz] (×spin)", each(&|c| whirl_cell(&c.metrics.whirl.contact)));
+        row("whirl of r_r (×spin)", each(&|c| whirl_ratio(&c.metrics.whirl.rotor)));
+        row("whirl of r_r − r_a (×spin)", each(&|c| whirl_ratio(&c.metrics.whirl.contact)));
         row(
             "spectral resolution [Hz]",
             each(&|c| c.metrics.whirl.rotor.resolution_hz.map_or("-".into(), |r| format!("{r:.2} "))),

@@ -13,13 +13,13 @@ use std::process::Stdio;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
+use crate::setup;
 use anyhow::Context;
 use controller::ControllerConfig;
 use controller::ControllerFile;
 use plant::metrics::RunMetrics;
 use plant::record::Summary;
 use plant::scenario::Scenario;
-use rubsim_orchestrator::setup;
 use tokio::io::{AsyncBufReadExt, BufReader};
 use tokio::process::{Child, Command};
 
@@ -205,7 +205,7 @@ pub fn run_two_process(
     options: &CosimOptions,
 ) -> anyhow::Result<RunMetrics> {
     // The command's watch took the signal before this run's supervisor could see it.
-    rubsim_orchestrator::signals::check("the co-simulation started")?;
+    crate::signals::check("the co-simulation started")?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let scenario_path = out.join("scenario.toml");
     plant::files::write_file(&scenario_path, setup::resolved(s)?.to_toml().as_bytes())?;
@@ -233,7 +233,7 @@ pub fn run_two_process(
         vec!["--scenario".to_string(), scenario_path.display().to_string(), "--out".into(), out.display().to_string()];
     plant_args.extend(["--label".into(), scenario_file.display().to_string()]);
     // A plant and its controller for each co-simulation the caller's maps run at once.
-    plant_args.extend(["--cores-taken".into(), (2 * rubsim_orchestrator::parallel::running()).to_string()]);
+    plant_args.extend(["--cores-taken".into(), (2 * crate::parallel::running()).to_string()]);
     plant_args.extend(common(plant_cpu));
     plant_args.extend(options.plant_args.iter().cloned());
     let mut controller_args = vec!["--params".to_string(), params.display().to_string()];
@@ -337,7 +337,7 @@ async fn supervise(mut plant: Process, mut controller: Process, out: &Path) -> a
         let _ = controller.end(SECOND_GRACE).await;
         let periods = recorded_periods(out);
         let why = format!("interrupted by {name}: both processes stopped after {periods} periods");
-        return Err(rubsim_orchestrator::signals::Interrupted(why).into());
+        return Err(crate::signals::Interrupted(why).into());
     }
     let (plant_name, controller_name) = (plant.name, controller.name);
     let (p, c) = match first {

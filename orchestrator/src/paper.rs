@@ -1,7 +1,8 @@
-//! `rubsim paper`: the paper's experiment in one command, against the strongest passive
-//! alternative. The stiff ring (the paper's passive run), the best soft mount of a search, every
-//! controller (plant and controller as two processes), the table with every reduction against
-//! the stiff ring and the soft mount, the figures and the Campbell diagram.
+//! The paper's experiment in one command, against the strongest passive alternative: the stiff
+//! ring (the paper's passive run), the strongest soft mount of the map study's grid at the
+//! reference point, every controller (plant and controller as two processes), the table with
+//! every reduction against the stiff ring and the soft mount, the figures and the Campbell
+//! diagram.
 
 use std::path::{Path, PathBuf};
 
@@ -10,14 +11,19 @@ use plant::closed_loop::Sample;
 use plant::files::write_json;
 use plant::record::read_timeseries;
 use plant::scenario::Scenario;
-use rubsim_orchestrator::compare::{compare, Column};
-use rubsim_orchestrator::robustness::Configuration;
-use rubsim_orchestrator::soft_mount::{self, MountGrid};
-use rubsim_orchestrator::{run, setup};
 
+use crate::compare::{compare, Column};
 use crate::cosim::{run_two_process, CosimOptions};
 use crate::figures::{Chart, Series};
-use crate::modes;
+use crate::in_process::run_scenario;
+use crate::map::{paper_criterion, strongest};
+use crate::study::{self, Plan, Reporting};
+use crate::{modes, report, setup};
+
+/// A directory name for a configuration's label.
+fn slug(label: &str) -> String {
+    label.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '.' { c } else { '-' }).collect()
+}
 
 /// Line colours, one per configuration in order: stiff ring, soft mount, then the controllers.
 const COLOURS: [&str; 6] = ["#c0392b", "#e67e22", "#2471a3", "#27ae60", "#8e44ad", "#7f8c8d"];
@@ -94,41 +100,47 @@ pub struct SpeedPair {
     pub active: PathBuf,
 }
 
-/// Runs every configuration into `out`, then writes the comparison and the figures; then the
-/// speed pairs with their figures over spin speed.
+/// Runs the paper's experiment into `out`: `search`, the map study's stiff ring and soft-mount
+/// grid at the reference point ([`crate::map::MapStudy::passive_at_reference`]), as a study in
+/// `out/soft-mount` with its strongest mount by [`strongest`]; every controller (label, scenario
+/// file, overrides) as two processes; the comparison and the figures; then the speed pairs with
+/// their figures over spin speed.
 pub fn paper(
-    baseline_file: &Path,
-    active: &[Configuration],
-    grid: &MountGrid,
+    search: &Plan,
+    controllers: &[(String, PathBuf, Vec<String>)],
     speed_pairs: &[SpeedPair],
-    overrides: &[String],
     jobs: usize,
     out: &Path,
 ) -> anyhow::Result<()> {
-    let baseline = Scenario::load(baseline_file, overrides)?;
-    let stiff_dir = out.join("stiff-ring");
-    let decompositions = plant::timestepping::Decompositions::default();
-    let stiff = run::run(&baseline, None, baseline_file, &stiff_dir, &decompositions)?;
-    run::report(&baseline, &stiff, &stiff_dir);
-    println!("searching {} soft mounts …", grid.stiffness.len() * grid.damping.len());
-    let search = soft_mount::search(baseline_file, overrides, &stiff, grid, &out.join("soft-mount"), jobs);
-    // The mounts a signal stopped are no outcome of the search.
-    rubsim_orchestrator::signals::check("the soft mounts' search was written")?;
-    search.print();
-    write_json(&out.join("soft-mount").join("search.json"), &search)?;
-    let best = search.best().context("no soft mount of the grid kept the ring within its travel")?;
-    let mut dirs: Vec<PathBuf> = vec![stiff_dir, best.dir.clone()];
-    let mut labels = vec!["stiff ring".to_string(), format!("soft mount {:e}/{:e}", best.stiffness, best.damping)];
+    let (paper_name, stiff) = paper_criterion(&search.spec)?;
+    let mounts = (0..search.spec.bases.len()).find(|&b| b != stiff).context("the map study has no soft-mount base")?;
+    println!("searching {} soft mounts …", search.points.iter().filter(|p| p.base == mounts).count());
+    let search_dir = out.join("soft-mount");
+    let options = study::Options { jobs, shard: None, force: false, reporting: Reporting::detect(false), cosim: false };
+    let (results, table) = study::execute(search, &search_dir, &options)?;
+    study::print_best(&table, 5, None)?;
+    let best =
+        strongest(&table, mounts, &paper_name).context("no soft mount of the grid kept the ring within its travel")?;
+    let stiff_design = table.designs.iter().position(|d| d.base == search.spec.bases[stiff].label);
+    let stiff_design = stiff_design.context("the stiff ring's design")?;
+    let point_dir = |d: usize| -> anyhow::Result<PathBuf> {
+        let p = table.designs[d].points[0];
+        let record = results.records.iter().find(|r| r.index == p).context("every point of the search ran")?;
+        Ok(search_dir.join(&record.dir))
+    };
+    let baseline = &search.loaded[table.designs[stiff_design].points[0]];
+    let mut dirs: Vec<PathBuf> = vec![point_dir(stiff_design)?, point_dir(best)?];
+    let mut labels = vec![table.designs[stiff_design].short_label(), table.designs[best].short_label()];
     // The controllers as the paper ran its own: plant and controller in two processes.
     let options = CosimOptions::lock_step(None, protocol::ipc::WaitMode::Hybrid, std::time::Duration::from_secs(5));
-    for config in active {
-        let s = config.load(overrides)?;
+    for (label, file, overrides) in controllers {
+        let s = setup::load(file, overrides)?;
         let controller = setup::controller_config(&s)?.context("an active scenario has a controller")?;
-        let dir = out.join(config.slug());
-        let metrics = run_two_process(&s, controller, &config.file, &dir, &options)?;
-        run::report(&s, &metrics, &dir);
+        let dir = out.join(slug(label));
+        let metrics = run_two_process(&s, controller, file, &dir, &options)?;
+        report::run_line(&s, &metrics, &dir);
         dirs.push(dir);
-        labels.push(config.label.clone());
+        labels.push(label.clone());
     }
     let mut columns = Column::read_all(&dirs)?;
     for (c, label) in columns.iter_mut().zip(&labels) {
@@ -144,12 +156,12 @@ pub fn paper(
         .zip(COLOURS.iter().cycle())
         .map(|((dir, label), &colour)| Ok(Curve { label: label.clone(), colour, series: Timeseries::read(dir)? }))
         .collect::<anyhow::Result<Vec<_>>>()?;
-    figures(&baseline, &curves, out)?;
+    figures(baseline, &curves, out)?;
     let campbell = out.join("fig5-campbell.svg");
-    modes::campbell(&baseline, &modes::CampbellRange::default())?.write(&campbell)?;
+    modes::campbell(baseline, &modes::CampbellRange::default())?.write(&campbell)?;
     println!("-> {}", campbell.display());
     for (i, pair) in speed_pairs.iter().enumerate() {
-        speed_pair(pair, 6 + i, overrides, jobs, out)?;
+        speed_pair(pair, 6 + i, &search.spec.study.set, jobs, out)?;
     }
     Ok(())
 }
@@ -159,11 +171,11 @@ pub fn paper(
 fn speed_pair(pair: &SpeedPair, number: usize, overrides: &[String], jobs: usize, out: &Path) -> anyhow::Result<()> {
     let runs = [("passive", &pair.passive, COLOURS[0]), ("active", &pair.active, COLOURS[2])];
     let decompositions = plant::timestepping::Decompositions::default();
-    let results = rubsim_orchestrator::parallel::map(jobs, &runs, |(role, file, _)| -> anyhow::Result<_> {
-        let s = Scenario::load(file, overrides)?;
+    let results = crate::parallel::map(jobs, &runs, |(role, file, _)| -> anyhow::Result<_> {
+        let s = setup::load(file, overrides)?;
         let dir = out.join(pair.name).join(role);
-        let metrics = run::run(&s, setup::controller_config(&s)?, file, &dir, &decompositions)?;
-        run::report(&s, &metrics, &dir);
+        let metrics = run_scenario(&s, setup::controller_config(&s)?, file, &dir, &decompositions)?;
+        report::run_line(&s, &metrics, &dir);
         Ok((s, Timeseries::read(&dir)?))
     });
     let mut forces = Vec::new();

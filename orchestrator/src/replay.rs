@@ -5,13 +5,13 @@ use std::fs::File;
 use std::io::{BufReader, Write};
 use std::path::{Path, PathBuf};
 
+use crate::setup;
 use anyhow::Context;
 use controller::ControllerState;
 use plant::rig::Rig;
 use plant::scenario::Scenario;
 use protocol::sync_log::{scenario_hash, LogError, LogReader, LogRecord};
 use protocol::{ActuatorCommand, SensorFrame};
-use rubsim_orchestrator::setup;
 
 /// The first field where a replayed message differs from the logged one.
 #[derive(Debug, Clone, PartialEq)]

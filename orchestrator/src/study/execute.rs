@@ -4,96 +4,31 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use controller::ControllerConfig;
 use plant::metrics::RunMetrics;
 use plant::scenario::Scenario;
 use serde::{Deserialize, Serialize};
 
+use super::outcome::{Outcome, Status};
+use super::plan::{describe, Plan};
 use super::progress::{Progress, Reporting};
-use super::results::StudyResults;
-use super::table::{Record, Status, Table};
-use super::{describe, Plan, StudyError};
+use super::results::{StudyResults, Timing};
+use super::shard::Shard;
+use super::table::Table;
+use super::StudyError;
+use crate::cosim::{run_two_process, CosimOptions};
+use crate::in_process::run_scenario;
 use crate::parallel;
 use crate::signals::Interrupted;
+use plant::timestepping::Decompositions;
+use protocol::ipc::WaitMode;
 
-/// One run of a point: scenario, its controller (none for a passive ring), the scenario file and
-/// the run directory; the metrics or why it failed ([`Interrupted`] when a signal stopped it).
-pub type Runner<'a> =
-    dyn Fn(&Scenario, Option<ControllerConfig>, &Path, &Path) -> anyhow::Result<RunMetrics> + Sync + 'a;
-
-/// The I-th of N slices of a study: the points p with p mod N = I.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Shard {
-    /// I, from 0.
-    pub index: usize,
-    /// N ≥ 1.
-    pub count: usize,
-}
-
-impl std::fmt::Display for Shard {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}/{}", self.index, self.count)
-    }
-}
-
-impl Shard {
-    /// `I/N` with 0 ≤ I < N.
-    pub fn parse(text: &str) -> Result<Self, String> {
-        let rule = || format!("--shard {text}: give I/N, the I-th of N slices, 0 ≤ I < N");
-        let (i, n) = text.split_once('/').ok_or_else(rule)?;
-        let (index, count) = (i.trim().parse().map_err(|_| rule())?, n.trim().parse().map_err(|_| rule())?);
-        Self::new(index, count).ok_or_else(rule)
-    }
-
-    fn new(index: usize, count: usize) -> Option<Self> {
-        (count >= 1 && index < count).then_some(Self { index, count })
-    }
-
-    /// The shard an array job gives: Slurm's `SLURM_ARRAY_TASK_ID` − `SLURM_ARRAY_TASK_MIN` (0 if
-    /// unset) of `SLURM_ARRAY_TASK_COUNT`, or Kubernetes' `JOB_COMPLETION_INDEX` of `count`
-    /// (an indexed Job's `completions`). None outside an array job.
-    pub fn from_env(get: impl Fn(&str) -> Option<String>, count: Option<usize>) -> Result<Option<Self>, String> {
-        let number = |name: &str| -> Result<Option<usize>, String> {
-            get(name)
-                .map(|v| v.trim().parse().map_err(|_| format!("{name} = {v:?}: must be a whole number ≥ 0")))
-                .transpose()
-        };
-        if let Some(id) = number("SLURM_ARRAY_TASK_ID")? {
-            let total = number("SLURM_ARRAY_TASK_COUNT")?
-                .ok_or("SLURM_ARRAY_TASK_ID is set without SLURM_ARRAY_TASK_COUNT: run the study as a job array")?;
-            let min = number("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
-            let index = id
-                .checked_sub(min)
-                .ok_or(format!("SLURM_ARRAY_TASK_ID = {id} is below SLURM_ARRAY_TASK_MIN = {min}"))?;
-            return Self::new(index, total)
-                .map(Some)
-                .ok_or(format!("SLURM_ARRAY_TASK_ID − MIN = {index} of SLURM_ARRAY_TASK_COUNT = {total}: the array must be contiguous (--array=0-{})", total.max(1) - 1));
-        }
-        if let Some(index) = number("JOB_COMPLETION_INDEX")? {
-            let count = count.ok_or("JOB_COMPLETION_INDEX is set: give --shards N, the indexed Job's completions")?;
-            return Self::new(index, count)
-                .map(Some)
-                .ok_or(format!("JOB_COMPLETION_INDEX = {index}: must be below --shards {count}"));
-        }
-        match count {
-            Some(n) => {
-                Err(format!("--shards {n}: JOB_COMPLETION_INDEX is not set (outside an indexed Job, give --shard I/N)"))
-            }
-            None => Ok(None),
-        }
-    }
-
-    /// Whether point `p` is this shard's.
-    pub fn owns(&self, p: usize) -> bool {
-        p % self.count == self.index
-    }
-}
-
-/// How a study runs.
-#[derive(Debug, Clone)]
+/// How a study runs. A signal the command watches ([`crate::signals::watch_stop`]) stops it:
+/// no further point starts, a point in process stops after its period (a co-simulation's
+/// supervisor stops its two processes), and a restart reruns what was cut off.
+#[derive(Debug, Clone, Copy)]
 pub struct Options {
     /// Runs at once.
     pub jobs: usize,
@@ -103,21 +38,30 @@ pub struct Options {
     pub force: bool,
     /// Progress on standard error.
     pub reporting: Reporting,
-    /// Set when the study is to stop (a signal): no further point starts.
-    pub stop: Arc<AtomicBool>,
+    /// Each active point as two processes (plant and controller over iceoryx2), waiting in
+    /// hybrid mode when every process has a core, else blocking; otherwise in this process.
+    pub cosim: bool,
 }
 
-/// Wall times of one execution.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Timing {
-    /// Runs at once.
-    pub jobs: usize,
-    /// Points run now (not kept from before).
-    pub points_run: usize,
-    /// Wall time of the execution [s].
-    pub wall_s: f64,
-    /// Sum of the wall times of the runs made now [s].
-    pub runs_wall_s: f64,
+/// One run of a point: scenario, its controller (none for a passive ring), the scenario file and
+/// the run directory; the metrics or why it failed ([`Interrupted`] when a signal stopped it).
+type Runner<'a> = dyn Fn(&Scenario, Option<ControllerConfig>, &Path, &Path) -> anyhow::Result<RunMetrics> + Sync + 'a;
+
+/// Runs every point of a study this process runs: in process with one set of rotor-block
+/// decompositions for all, or (`cosim`) an active one as two processes.
+fn run_points<R>(options: &Options, with: impl FnOnce(&Runner) -> R) -> R {
+    let cores = parallel::default_jobs();
+    // Spinning waiters need a core each; with more processes than cores they block instead.
+    let wait = if 2 * options.jobs <= cores { WaitMode::Hybrid } else { WaitMode::Block };
+    let decompositions = Decompositions::default();
+    let runner = |s: &Scenario, controller: Option<ControllerConfig>, file: &Path, dir: &Path| match controller {
+        Some(config) if options.cosim => {
+            let cosim = CosimOptions::lock_step(None, wait, Duration::from_secs(5));
+            run_two_process(s, config, file, dir, &cosim)
+        }
+        controller => run_scenario(s, controller, file, dir, &decompositions),
+    };
+    with(&runner)
 }
 
 /// `plan.json`: which study (and shard) a directory holds, written before the first run.
@@ -178,10 +122,10 @@ fn claim(out: &Path, identity: &Identity, force: bool) -> Result<(), StudyError>
 }
 
 /// The record of a point finished earlier, if its description is this one's.
-fn finished(dir: &Path, expected: &PointFile) -> Option<Record> {
+fn finished(dir: &Path, expected: &PointFile) -> Option<Outcome> {
     let read = |name: &str| std::fs::read_to_string(dir.join(name)).ok();
     let point: PointFile = serde_json::from_str(&read("point.json")?).ok()?;
-    let record: Record = serde_json::from_str(&read("outcome.json")?).ok()?;
+    let record: Outcome = serde_json::from_str(&read("outcome.json")?).ok()?;
     (point == *expected && record.index == expected.index).then_some(record)
 }
 
@@ -193,7 +137,7 @@ fn run_point(
     relative: PathBuf,
     runner: &Runner,
     stop: &AtomicBool,
-) -> Result<Record, StudyError> {
+) -> Result<Outcome, StudyError> {
     let point = &plan.points[p];
     let file = &plan.scenarios[point.base];
     let started = Instant::now();
@@ -215,7 +159,7 @@ fn run_point(
         Ok(m) => (Status::Complete, None, Some(m)),
         Err(e) => (Status::Failed, Some(format!("{e:#}")), None),
     };
-    let record = Record {
+    let record = Outcome {
         index: p,
         status,
         error,
@@ -231,7 +175,12 @@ fn run_point(
 
 /// Runs the study's points of `options.shard` into `out` (keeping those finished before), then
 /// writes `study.csv` and `study.json`; returns the results and their table.
-pub fn execute(
+pub fn execute(plan: &Plan, out: &Path, options: &Options) -> Result<(StudyResults, Table), StudyError> {
+    run_points(options, |runner| execute_with(plan, out, options, runner))
+}
+
+/// [`execute`] with each point run by `runner`.
+fn execute_with(
     plan: &Plan,
     out: &Path,
     options: &Options,
@@ -255,14 +204,16 @@ pub fn execute(
             overrides: point.overrides.clone(),
         }
     };
-    let mut records: Vec<Option<Record>> =
+    let mut records: Vec<Option<Outcome>> =
         owned.iter().map(|&p| finished(&out.join(relative(p)), &describe_point(p))).collect();
     let todo: Vec<usize> = owned.iter().zip(&records).filter(|(_, r)| r.is_none()).map(|(&p, _)| p).collect();
     let kept = owned.len() - todo.len();
     let cut_off = todo.iter().filter(|&&p| out.join(relative(p)).exists()).count();
     let progress = Progress::new(options.reporting, &plan.spec.study.name, todo.len(), kept, cut_off);
-    let results = parallel::map(options.jobs, &todo, |&p| -> Result<Record, StudyError> {
-        if options.stop.load(Ordering::SeqCst) {
+    // Set by the first point a signal interrupted; STOP by the signal itself.
+    let stop = AtomicBool::new(false);
+    let results = parallel::map(options.jobs, &todo, |&p| -> Result<Outcome, StudyError> {
+        if stop.load(Ordering::SeqCst) || crate::signals::STOP.get().is_some() {
             return Err(StudyError::Interrupted(format!("point {p} not started")));
         }
         let dir = out.join(relative(p));
@@ -270,7 +221,7 @@ pub fn execute(
         std::fs::create_dir_all(&dir).map_err(io(&dir))?;
         let path = dir.join("point.json");
         plant::files::write_json(&path, &describe_point(p)).map_err(io(&path))?;
-        let record = run_point(plan, p, &dir, relative(p), runner, &options.stop);
+        let record = run_point(plan, p, &dir, relative(p), runner, &stop);
         progress.tick(record.as_ref().map_or(true, |r| r.status == Status::Failed), || {
             format!(
                 "point {p} ({}{})",
@@ -288,7 +239,7 @@ pub fn execute(
         let slot = owned.iter().position(|q| q == p).expect("todo ⊂ owned");
         records[slot] = Some(record);
     }
-    let records: Vec<Record> = records.into_iter().flatten().collect();
+    let records: Vec<Outcome> = records.into_iter().flatten().collect();
     let timing =
         Timing { jobs: options.jobs, points_run: todo.len(), wall_s: started.elapsed().as_secs_f64(), runs_wall_s };
     let results = StudyResults {

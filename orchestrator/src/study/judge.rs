@@ -4,9 +4,9 @@
 
 use plant::metrics::{MetricWindows, RunMetrics};
 
+use super::outcome::{Cell, Outcome};
 use super::points::{literal, Point};
 use super::spec::{Kind, Spec};
-use super::table::{Cell, Record};
 use super::StudyError;
 use crate::criteria::PAPER;
 
@@ -208,7 +208,7 @@ pub fn check(spec: &Spec) -> Result<(), StudyError> {
 }
 
 /// The number of a metric in a record.
-fn metric(record: &Record, key: &str) -> Option<f64> {
+fn metric(record: &Outcome, key: &str) -> Option<f64> {
     record.metrics.as_ref().and_then(|m| flatten(m).into_iter().find(|(k, _)| k == key)).and_then(|(_, c)| c.number())
 }
 
@@ -217,9 +217,9 @@ fn metric(record: &Record, key: &str) -> Option<f64> {
 pub(super) fn judge(
     spec: &Spec,
     points: &[Point],
-    records: &[Option<&Record>],
+    records: &[Option<&Outcome>],
     point: &Point,
-    record: &Record,
+    record: &Outcome,
 ) -> Vec<(String, Cell)> {
     let mut out = Vec::new();
     for c in &spec.criteria {

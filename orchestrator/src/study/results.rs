@@ -5,10 +5,25 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::execute::{Shard, Timing};
+use super::judge;
+use super::outcome::Outcome;
+use super::points::expand;
+use super::shard::Shard;
 use super::spec::Spec;
-use super::table::Record;
 use super::StudyError;
+
+/// Wall times of one execution.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Timing {
+    /// Runs at once.
+    pub jobs: usize,
+    /// Points run now (not kept from before).
+    pub points_run: usize,
+    /// Wall time of the execution [s].
+    pub wall_s: f64,
+    /// Sum of the wall times of the runs made now [s].
+    pub runs_wall_s: f64,
+}
 
 /// `study.json`: the study's identity and text, its shard, timing and every record.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -26,7 +41,7 @@ pub struct StudyResults {
     /// Wall times of this run (none for a merge).
     pub timing: Option<Timing>,
     /// The recorded points, in point order.
-    pub records: Vec<Record>,
+    pub records: Vec<Outcome>,
 }
 
 impl StudyResults {
@@ -38,13 +53,17 @@ impl StudyResults {
         serde_json::from_str(&text).map_err(|e| io(format!("not a rubsim study.json: {e}")))
     }
 
-    /// The study file of these results.
+    /// The study file of these results, checked as a loaded one is (its structure, criteria,
+    /// objectives and figures): a study.json is input, not trusted.
     pub fn spec(&self) -> Result<Spec, StudyError> {
-        toml::from_str(&self.spec_text).map_err(|e| StudyError::Spec {
+        let spec: Spec = toml::from_str(&self.spec_text).map_err(|e| StudyError::Spec {
             path: "study.json".into(),
             key: "spec_text".into(),
             message: e.message().to_string(),
-        })
+        })?;
+        expand(&spec)?;
+        judge::check(&spec)?;
+        Ok(spec)
     }
 }
 
@@ -92,7 +111,7 @@ pub fn merge(dirs: &[PathBuf]) -> Result<StudyResults, StudyError> {
     if let Some(missing) = seen.iter().position(Option::is_none) {
         return Err(StudyError::Merge(format!("shard {missing}/{count} is missing")));
     }
-    let mut records: Vec<Record> = parts.iter().flat_map(|(_, r)| r.records.iter().cloned()).collect();
+    let mut records: Vec<Outcome> = parts.iter().flat_map(|(_, r)| r.records.iter().cloned()).collect();
     records.sort_by_key(|r| r.index);
     Ok(StudyResults {
         name: first.name.clone(),

@@ -4,77 +4,14 @@
 //! sharded-and-merged and a single run give the same bytes.
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
 
-use plant::metrics::RunMetrics;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 use super::judge::{criterion_columns, flatten, judge, metric_keys};
+use super::outcome::{Cell, Outcome, Status};
 use super::points::{expand, literal, Point};
 use super::spec::{Aggregate, Goal, Spec};
 use super::StudyError;
-
-/// How a point ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Status {
-    /// Every period ran.
-    Complete,
-    /// The run stopped with an error.
-    Failed,
-}
-
-/// A finished point as recorded beside its run (`outcome.json`) and gathered into `study.json`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Record {
-    /// The point's index in the study.
-    pub index: usize,
-    /// Complete or failed.
-    pub status: Status,
-    /// Why it failed.
-    pub error: Option<String>,
-    /// Its run's wall time [s] (not in the table: it differs between runs).
-    pub wall_s: f64,
-    /// The ring's travel per axis [m] (the paper's travel criterion).
-    pub travel: f64,
-    /// Its run directory.
-    pub dir: PathBuf,
-    /// The run's metrics (none for a failed run: a partial run is not comparable).
-    pub metrics: Option<RunMetrics>,
-}
-
-/// One cell of the table.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Cell {
-    /// Not applicable, or unknown.
-    Empty,
-    /// A number.
-    Number(f64),
-    /// A flag.
-    Bool(bool),
-    /// Text.
-    Text(String),
-}
-
-impl Cell {
-    /// The number, if it is one.
-    pub fn number(&self) -> Option<f64> {
-        match self {
-            Cell::Number(x) => Some(*x),
-            _ => None,
-        }
-    }
-
-    fn csv(&self) -> String {
-        match self {
-            Cell::Empty => String::new(),
-            Cell::Number(x) => x.to_string(),
-            Cell::Bool(b) => b.to_string(),
-            Cell::Text(t) if t.contains([',', '"', '\n']) => format!("\"{}\"", t.replace('"', "\"\"")),
-            Cell::Text(t) => t.clone(),
-        }
-    }
-}
 
 /// A design: a base with one value for each design parameter, over its conditions.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -94,6 +31,18 @@ pub struct Design {
 }
 
 impl Design {
+    /// Base and the design values alone, numbers in exponent form: `soft mount 9e4/8.5e2`.
+    pub fn short_label(&self) -> String {
+        if self.parameters.is_empty() {
+            return self.base.clone();
+        }
+        let value = |p: &String| {
+            let v = p.split_once('=').map_or(p.as_str(), |(_, v)| v);
+            v.parse::<f64>().map_or(v.to_string(), |x| format!("{x:e}"))
+        };
+        format!("{} {}", self.base, self.parameters.iter().map(value).collect::<Vec<_>>().join("/"))
+    }
+
     /// Base and parameters in one line.
     pub fn label(&self) -> String {
         if self.parameters.is_empty() {
@@ -135,9 +84,9 @@ fn oriented(spec: &Spec, o: usize, value: f64) -> f64 {
 
 impl Table {
     /// The table of the recorded points of a study (records in any order; each once).
-    pub fn build(spec: &Spec, records: &[Record]) -> Result<Self, StudyError> {
+    pub fn build(spec: &Spec, records: &[Outcome]) -> Result<Self, StudyError> {
         let points = expand(spec)?;
-        let mut by_point: Vec<Option<&Record>> = vec![None; points.len()];
+        let mut by_point: Vec<Option<&Outcome>> = vec![None; points.len()];
         for r in records {
             match by_point.get_mut(r.index) {
                 Some(slot @ None) => *slot = Some(r),
@@ -354,6 +303,7 @@ mod tests {
     use super::*;
     use crate::study::judge::check;
     use plant::metrics::MetricWindows;
+    use std::path::PathBuf;
 
     const SPEC: &str = r#"
 [study]
@@ -387,11 +337,11 @@ goal = "min"
 "#;
 
     /// A complete record of point `index` with peak F_k `force` and steady deflection `deflection`.
-    fn record(index: usize, force: f64, deflection: f64) -> Record {
+    fn record(index: usize, force: f64, deflection: f64) -> Outcome {
         let mut m = plant::metrics::compute(&[], &MetricWindows::of(&plant::scenario::Scenario::default()));
         m.contact.peak_force_n = force;
         m.deflection.shaft_steady_max_m.value = deflection;
-        Record {
+        Outcome {
             index,
             status: Status::Complete,
             error: None,

@@ -1,4 +1,5 @@
-//! `rubsim run`: simulate with the controller in this process, record, summarise.
+//! A run in this process: the plant with the controller library called at every period (or no
+//! controller for a passive ring), recorded and summarised; the same files as two processes.
 
 use std::path::Path;
 
@@ -19,7 +20,7 @@ use plant::timestepping::Decompositions;
 ///
 /// The rig's build takes the rotor block's decomposition from `decompositions` if it was made
 /// there for the same map: the runs of one study share one.
-pub fn run(
+pub fn run_scenario(
     s: &Scenario,
     controller: Option<ControllerConfig>,
     scenario_file: &Path,
@@ -27,11 +28,12 @@ pub fn run(
     decompositions: &Decompositions,
 ) -> anyhow::Result<RunMetrics> {
     // The runs of a parallel map take a core each; a run alone leaves the writer one to spare.
-    run_writing(s, controller, scenario_file, out, Writing::beside(crate::parallel::running()), decompositions)
+    let writing = Writing::beside(crate::parallel::running());
+    run_scenario_writing(s, controller, scenario_file, out, writing, decompositions)
 }
 
-/// [`run`] with its records written as `writing` says (the benchmark compares the two).
-pub fn run_writing(
+/// [`run_scenario`] with its records written as `writing` says (the benchmark compares the two).
+pub fn run_scenario_writing(
     s: &Scenario,
     controller: Option<ControllerConfig>,
     scenario_file: &Path,
@@ -67,33 +69,4 @@ pub fn run_writing(
         Err(e @ RunFailure::Stopped { .. }) if STOP.get().is_some() => Err(Interrupted(e.to_string()).into()),
         Err(e) => Err(e.into()),
     }
-}
-
-/// The whirl in a few words: direction, frequency and ratio to the spin.
-pub fn describe_whirl(w: &plant::metrics::Whirl) -> String {
-    match w.ratio_to_spin {
-        Some(r) => format!("{} {:+.3} Hz ({:+.4}× spin)", w.direction, w.frequency_hz.value, r),
-        None => "none".into(),
-    }
-}
-
-/// The one-line report of a finished run.
-pub fn report(s: &Scenario, m: &RunMetrics, out: &Path) {
-    println!(
-        "{} ({}): whirl of r_r {}, of r_r − r_a {}; peak F_k {:.1} N, steady mean {:.1} N, steady shaft deflection \
-         {:.3} mm{} -> {}",
-        s.name,
-        s.mode,
-        describe_whirl(&m.whirl.rotor),
-        describe_whirl(&m.whirl.contact),
-        m.contact.peak_force_n,
-        m.contact.steady_mean_force_n.value,
-        m.deflection.shaft_steady_max_m.value * 1e3,
-        if m.steadiness.steady {
-            String::new()
-        } else {
-            format!(" (transient: {})", m.steadiness.transient.join(", "))
-        },
-        out.display()
-    );
 }

@@ -1,51 +1,12 @@
-//! `rubsim run --realtime` (docs/realtime.md): the options the plant process gets, the report
-//! printed at the end of the run, and the figure of lateness over time.
+//! What `rubsim run --realtime` reports (docs/realtime.md): the lines printed at the end of the
+//! run, and the figure of lateness over time.
 
 use std::path::Path;
 
 use anyhow::Context;
-use plant::pacing::{read_lateness, MissPolicy, Percentiles, RealtimeReport};
+use plant::pacing::{read_lateness, Percentiles, RealtimeReport};
 
 use crate::figures::{Chart, Series, Style};
-
-/// The real-time options of `rubsim run`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct RealtimeArgs {
-    /// Pace the plant to the wall clock, one controller period ΔtC per period, as a
-    /// hardware-in-the-loop stand-in (docs/realtime.md; needs the controller as a process).
-    #[arg(long, conflicts_with = "in_process")]
-    pub realtime: bool,
-    /// Real-time: when a command misses its deadline, hold the last one and count the miss, or
-    /// stop the run with an error naming the period.
-    #[arg(long, value_enum, default_value_t = MissPolicy::Hold, requires = "realtime")]
-    pub miss: MissPolicy,
-    /// Real-time: run the plant under SCHED_FIFO at this priority (1–99) if the system permits.
-    #[arg(long, requires = "realtime", value_parser = clap::value_parser!(i32).range(1..=99))]
-    pub fifo_priority: Option<i32>,
-    /// Real-time: lock the plant's memory (mlockall) if the system permits.
-    #[arg(long, requires = "realtime")]
-    pub mlock: bool,
-    /// Do not pin the plant and the controller to cores 0 and 1.
-    #[arg(long)]
-    pub no_pin: bool,
-}
-
-impl RealtimeArgs {
-    /// The plant process's arguments for these options.
-    pub fn plant_args(&self) -> Vec<String> {
-        if !self.realtime {
-            return Vec::new();
-        }
-        let mut a = vec!["--realtime".to_string(), "--miss".into(), self.miss.name().into()];
-        if let Some(p) = self.fifo_priority {
-            a.extend(["--fifo-priority".into(), p.to_string()]);
-        }
-        if self.mlock {
-            a.push("--mlock".into());
-        }
-        a
-    }
-}
 
 fn micro(p: &Percentiles) -> String {
     let us = |s: f64| s * 1e6;
