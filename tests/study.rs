@@ -269,6 +269,26 @@ fn slurm_array_shards_merge_into_the_unsharded_table() {
     );
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("is of another study"), "{}", stderr(&o));
+    // A study.json is input: a shard index beyond its count, or a study text whose heat map
+    // names no varied key, is refused naming it (both panicked before).
+    let tampered = |name: &str, edit: &dyn Fn(&mut serde_json::Value)| {
+        // The first shard's study.json, edited; the merge takes the study's text from it.
+        let copy = dir.join(name);
+        std::fs::create_dir_all(&copy).unwrap();
+        let mut results: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(shards[0].join("study.json")).unwrap()).unwrap();
+        edit(&mut results);
+        std::fs::write(copy.join("study.json"), results.to_string()).unwrap();
+        let merged = dir.join(format!("{name}-merged"));
+        study(&["merge", copy.to_str().unwrap(), shards[1].to_str().unwrap(), "--out", merged.to_str().unwrap()], &[])
+    };
+    let o = tampered("index", &|r| r["shard"]["index"] = 5.into());
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("shard 5/2: the index must be below the count"), "{}", stderr(&o));
+    let heatmap = "\n[[figures.heatmap]]\nx = \"nowhere\"\ny = \"unbalance.force\"\nmetric = \"passed\"\n";
+    let o = tampered("spec", &|r| r["spec_text"] = format!("{}{heatmap}", r["spec_text"].as_str().unwrap()).into());
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("figures.heatmap[1].x"), "{}", stderr(&o));
 }
 
 #[test]
