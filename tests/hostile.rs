@@ -46,14 +46,10 @@ fn recorded(dir: &Path) -> PathBuf {
     out
 }
 
-#[test]
-fn every_hostile_input_exits_2_naming_what_is_wrong_without_a_panic() {
-    let dir = support::temp_dir("hostile", "corpus");
-    let run = recorded(&dir);
-    let log = run.join("sync.log").display().to_string();
-    let out = dir.join("out").display().to_string();
+/// Scenario files: empty, not TOML, unknown keys, wrong types, broken rules; as a file, a
+/// directory or nothing there.
+fn scenario_cases(dir: &Path) -> Vec<Case> {
     let mut cases = Vec::new();
-    // Scenario files.
     let mode = "mode = \"passive\"\n";
     for (name, text, needle) in [
         ("empty file", String::new(), "mode"),
@@ -73,15 +69,20 @@ fn every_hostile_input_exits_2_naming_what_is_wrong_without_a_panic() {
             "spin.profile.1",
         ),
     ] {
-        let path = file(&dir, &format!("{}.toml", name.replace(' ', "-")), text.as_bytes());
+        let path = file(dir, &format!("{}.toml", name.replace(' ', "-")), text.as_bytes());
         cases.push(case(name, &["check", &path], &[needle]));
     }
-    let garbage = file(&dir, "garbage.toml", &[0xff, 0xfe, 0x00, 0x81]);
+    let garbage = file(dir, "garbage.toml", &[0xff, 0xfe, 0x00, 0x81]);
     cases.push(case("binary garbage", &["check", &garbage], &[&garbage]));
+    cases.push(case("no such scenario", &["check", "/nonexistent/s.toml"], &["/nonexistent/s.toml"]));
     let directory = dir.display().to_string();
     cases.push(case("a directory as scenario", &["check", &directory], &[&directory]));
-    cases.push(case("no such scenario", &["check", "/nonexistent/s.toml"], &["/nonexistent/s.toml"]));
-    // --set forms.
+    cases
+}
+
+/// `--set` forms: the key, the value and the rule of each.
+fn set_cases() -> Vec<Case> {
+    let mut cases = Vec::new();
     for (set, needle) in [
         ("ring.clearance", "KEY=VALUE"),
         ("=1", "dotted path"),
@@ -107,9 +108,15 @@ fn every_hostile_input_exits_2_naming_what_is_wrong_without_a_panic() {
     {
         cases.push(case("--set on the controller", &["check", ACTIVE, "--set", set], &[needle]));
     }
-    // Command-line flags.
-    let not_executable = file(&dir, "not-executable.sh", b"#!/bin/sh\nexit 0\n");
-    let a_file = file(&dir, "a-file", b"x");
+    cases
+}
+
+/// Command-line flags of `run`, `paper`, `robustness`, `study`, `modes` and `compare`; `run` is
+/// an earlier run directory, `out` a fresh one.
+fn flag_cases(dir: &Path, run: &Path, out: &str) -> Vec<Case> {
+    let mut cases = Vec::new();
+    let not_executable = file(dir, "not-executable.sh", b"#!/bin/sh\nexit 0\n");
+    let a_file = file(dir, "a-file", b"x");
     let controller = bin("rubsim-controller").display().to_string();
     for (name, extra, needle) in [
         ("peer timeout too long", vec!["--peer-timeout", "1e300"], "--peer-timeout"),
@@ -125,7 +132,7 @@ fn every_hostile_input_exits_2_naming_what_is_wrong_without_a_panic() {
     }
     cases.push(case(
         "controller on a passive run",
-        &["run", PASSIVE, "--out", &out, "--controller", &controller],
+        &["run", PASSIVE, "--out", out, "--controller", &controller],
         &["passive"],
     ));
     cases.push(case("--out is a file", &["run", PASSIVE, "--out", &a_file], &[&a_file]));
@@ -134,74 +141,93 @@ fn every_hostile_input_exits_2_naming_what_is_wrong_without_a_panic() {
     cases.push(case("--out cannot be created", &["run", PASSIVE, "--out", "/proc/rubsim/out"], &["/proc/rubsim/out"]));
     cases.push(case(
         "no jobs",
-        &["paper", "--out", &out, "--map", MAP, "--baseline", PASSIVE, "--active", ACTIVE, "--jobs", "0"],
+        &["paper", "--out", out, "--map", MAP, "--baseline", PASSIVE, "--active", ACTIVE, "--jobs", "0"],
         &["--jobs"],
     ));
     cases.push(case(
         "negative mount stiffness",
-        &["paper", "--out", &out, "--map", MAP, "--baseline", PASSIVE, "--active", ACTIVE, "--mount-stiffness", "-1"],
+        &["paper", "--out", out, "--map", MAP, "--baseline", PASSIVE, "--active", ACTIVE, "--mount-stiffness", "-1"],
         &["--mount-stiffness"],
     ));
     cases.push(case(
         "mount of three numbers",
-        &["robustness", "--out", &out, "--map", MAP, "--baseline", PASSIVE, "--active", ACTIVE, "--mount", "1,2,3"],
+        &["robustness", "--out", out, "--map", MAP, "--baseline", PASSIVE, "--active", ACTIVE, "--mount", "1,2,3"],
         &["--mount"],
     ));
     cases.push(case("study --best on a file", &["study", MAP, "--best"], &["--best", "output directory"]));
     cases.push(case(
         "study file missing",
-        &["study", "/nonexistent/study.toml", "--out", &out],
+        &["study", "/nonexistent/study.toml", "--out", out],
         &["/nonexistent/study.toml"],
     ));
     cases.push(case("study without --out", &["study", MAP], &["--out"]));
     cases.push(case(
         "study merge of nothing there",
-        &["study", "merge", "/nonexistent", "--out", &out],
+        &["study", "merge", "/nonexistent", "--out", out],
         &["/nonexistent"],
     ));
     cases.push(case(
         "map that is not a study file",
-        &["robustness", "--out", &out, "--map", PASSIVE, "--baseline", PASSIVE, "--active", ACTIVE],
+        &["robustness", "--out", out, "--map", PASSIVE, "--baseline", PASSIVE, "--active", ACTIVE],
         &["passive-500rpm.toml", "unknown field"],
     ));
     cases.push(case(
         "active baseline",
-        &["paper", "--out", &out, "--map", MAP, "--baseline", ACTIVE, "--active", ACTIVE],
+        &["paper", "--out", out, "--map", MAP, "--baseline", ACTIVE, "--active", ACTIVE],
         &["--baseline"],
     ));
     let plot = dir.join("c.svg").display().to_string();
     cases.push(case("no speed range", &["modes", PASSIVE, "--plot", &plot, "--max-rpm", "0"], &["--max-rpm"]));
     cases.push(case("speed not a number", &["modes", PASSIVE, "--speeds", "nan"], &["--speeds"]));
     cases.push(case("compare one run", &["compare", &earlier], &["two run directories"]));
-    // Logs.
-    let not_a_log = file(&dir, "not-a-log", b"hello, this is text");
-    let empty_log = file(&dir, "empty.log", b"");
+    cases
+}
+
+/// Sync logs: missing, not a log, empty, without or with an edited scenario, and replays of them.
+fn log_cases(dir: &Path, log: &str) -> Vec<Case> {
+    let mut cases = Vec::new();
+    let directory = dir.display().to_string();
+    let not_a_log = file(dir, "not-a-log", b"hello, this is text");
+    let empty_log = file(dir, "empty.log", b"");
     cases.push(case("no such log", &["log", "/nonexistent/sync.log", "--csv"], &["/nonexistent/sync.log"]));
     cases.push(case("a directory as log", &["log", &directory, "--csv"], &[&directory]));
     cases.push(case("not a log", &["log", &not_a_log, "--csv"], &[&not_a_log, "not a rubsim sync log"]));
     cases.push(case("empty log", &["log", &empty_log, "--csv"], &[&empty_log]));
     let lonely = dir.join("lonely");
     std::fs::create_dir_all(&lonely).unwrap();
-    std::fs::copy(&log, lonely.join("sync.log")).unwrap();
+    std::fs::copy(log, lonely.join("sync.log")).unwrap();
     let lonely_log = lonely.join("sync.log").display().to_string();
     cases.push(case("log without its scenario", &["replay", &lonely_log, "--plant"], &["scenario.toml"]));
     let edited = dir.join("edited");
     std::fs::create_dir_all(&edited).unwrap();
-    std::fs::copy(&log, edited.join("sync.log")).unwrap();
+    std::fs::copy(log, edited.join("sync.log")).unwrap();
     std::fs::write(edited.join("scenario.toml"), "mode = \"passive\"\nname = \"other\"\n").unwrap();
     let edited_log = edited.join("sync.log").display().to_string();
     cases.push(case("log with an edited scenario", &["replay", &edited_log, "--plant"], &["hash differs"]));
     cases.push(case(
         "replay with a bad --set",
-        &["replay", &log, "--in-process", "--set", "ring.mass=-1"],
+        &["replay", log, "--in-process", "--set", "ring.mass=-1"],
         &["ring.mass"],
     ));
-    cases.push(case("replay of nothing", &["replay", &log], &["say what to replay"]));
+    cases.push(case("replay of nothing", &["replay", log], &["say what to replay"]));
     cases.push(case(
         "replay with a missing controller",
-        &["replay", &log, "--controller", "/nonexistent/c"],
+        &["replay", log, "--controller", "/nonexistent/c"],
         &["/nonexistent/c"],
     ));
+    cases
+}
+
+#[test]
+fn every_hostile_input_exits_2_naming_what_is_wrong_without_a_panic() {
+    let dir = support::temp_dir("hostile", "corpus");
+    let run = recorded(&dir);
+    let log = run.join("sync.log").display().to_string();
+    let out = dir.join("out").display().to_string();
+    let mut cases = scenario_cases(&dir);
+    cases.extend(set_cases());
+    cases.extend(flag_cases(&dir, &run, &out));
+    cases.extend(log_cases(&dir, &log));
     assert!(cases.len() >= 40, "{} cases", cases.len());
     let mut failures = Vec::new();
     for c in &cases {

@@ -69,9 +69,15 @@ pub(super) fn criterion_columns(spec: &Spec) -> Vec<String> {
 /// metric, each baseline matched at the same conditions.
 pub fn check(spec: &Spec) -> Result<(), StudyError> {
     let metrics = metric_keys();
-    let roots: Vec<&str> = metrics.iter().filter_map(|k| k.split('.').next()).collect();
     let columns = criterion_columns(spec);
     let known = |m: &str| metrics.iter().any(|k| k == m) || columns.iter().any(|k| k == m);
+    check_criteria(spec, &metrics)?;
+    check_objectives_and_figures(spec, &known)
+}
+
+/// Each criterion's name, kind, metric, bounds and baseline.
+fn check_criteria(spec: &Spec, metrics: &[String]) -> Result<(), StudyError> {
+    let roots: Vec<&str> = metrics.iter().filter_map(|k| k.split('.').next()).collect();
     for (i, c) in spec.criteria.iter().enumerate() {
         let key = |f: &str| format!("criterion[{i}].{f}");
         if c.name.is_empty()
@@ -168,6 +174,11 @@ pub fn check(spec: &Spec) -> Result<(), StudyError> {
             }
         }
     }
+    Ok(())
+}
+
+/// Each objective's metric, each heat map's keys, metric and base.
+fn check_objectives_and_figures(spec: &Spec, known: &dyn Fn(&str) -> bool) -> Result<(), StudyError> {
     for (i, o) in spec.objectives.iter().enumerate() {
         if !known(&o.metric) {
             return Err(StudyError::invalid(

@@ -95,6 +95,27 @@ struct Group {
 
 /// Checks the structure of the file (each rule names its key) and forms the groups.
 fn groups(spec: &Spec) -> Result<Vec<Group>, StudyError> {
+    check_entries(spec)?;
+    // Groups in order of first appearance; the sampled entries are one group at the first's place.
+    let mut names: Vec<Option<String>> = Vec::new();
+    let mut members: Vec<Vec<usize>> = Vec::new();
+    for (i, v) in spec.vary.iter().enumerate() {
+        let name =
+            if spec.sampled(i) { Some("\0sample".to_string()) } else { v.group.clone().or(Some(format!("\0{i}"))) };
+        match names.iter().position(|n| *n == name) {
+            Some(g) => members[g].push(i),
+            None => {
+                names.push(name);
+                members.push(vec![i]);
+            }
+        }
+    }
+    members.into_iter().map(|entries| group(spec, entries)).collect()
+}
+
+/// The bases, the sample and each `[[vary]]` entry on its own: labels, values or a range with a
+/// count, the bases they name.
+fn check_entries(spec: &Spec) -> Result<(), StudyError> {
     if spec.bases.is_empty() {
         return Err(StudyError::invalid("base".into(), "[]", "a study needs at least one [[base]]"));
     }
@@ -181,51 +202,39 @@ fn groups(spec: &Spec) -> Result<Vec<Group>, StudyError> {
             }
         }
     }
-    // Groups in order of first appearance; the sampled entries are one group at the first's place.
-    let mut names: Vec<Option<String>> = Vec::new();
-    let mut members: Vec<Vec<usize>> = Vec::new();
-    for (i, v) in spec.vary.iter().enumerate() {
-        let name =
-            if spec.sampled(i) { Some("\0sample".to_string()) } else { v.group.clone().or(Some(format!("\0{i}"))) };
-        match names.iter().position(|n| *n == name) {
-            Some(g) => members[g].push(i),
-            None => {
-                names.push(name);
-                members.push(vec![i]);
-            }
+    Ok(())
+}
+
+/// One group of zipped entries and its rows: the Latin-hypercube sample, or the entries' values
+/// zipped (equal counts).
+fn group(spec: &Spec, entries: Vec<usize>) -> Result<Group, StudyError> {
+    let first = &spec.vary[entries[0]];
+    for &e in &entries[1..] {
+        let v = &spec.vary[e];
+        if v.condition != first.condition || v.bases != first.bases {
+            return Err(StudyError::invalid(
+                format!("vary[{e}].group"),
+                format!("{:?}", v.group.as_deref().unwrap_or("sample")),
+                "entries zipped together must agree on `condition` and `bases`",
+            ));
         }
     }
-    let mut out = Vec::new();
-    for entries in members {
-        let first = &spec.vary[entries[0]];
-        for &e in &entries[1..] {
-            let v = &spec.vary[e];
-            if v.condition != first.condition || v.bases != first.bases {
-                return Err(StudyError::invalid(
-                    format!("vary[{e}].group"),
-                    format!("{:?}", v.group.as_deref().unwrap_or("sample")),
-                    "entries zipped together must agree on `condition` and `bases`",
-                ));
-            }
+    let rows = if spec.sampled(entries[0]) {
+        let s = spec.sample.expect("sampled entries imply [sample]");
+        latin_hypercube(spec, &entries, s.count, s.seed)
+    } else {
+        let columns: Vec<Vec<toml::Value>> = entries.iter().map(|&e| grid_values(spec, e)).collect();
+        let n = columns[0].len();
+        if let Some((e, c)) = entries.iter().zip(&columns).find(|(_, c)| c.len() != n) {
+            return Err(StudyError::invalid(
+                format!("vary[{e}]"),
+                c.len(),
+                &format!("zipped entries need equal counts ({} has {n})", spec.vary[entries[0]].key),
+            ));
         }
-        let rows = if spec.sampled(entries[0]) {
-            let s = spec.sample.expect("sampled entries imply [sample]");
-            latin_hypercube(spec, &entries, s.count, s.seed)
-        } else {
-            let columns: Vec<Vec<toml::Value>> = entries.iter().map(|&e| grid_values(spec, e)).collect();
-            let n = columns[0].len();
-            if let Some((e, c)) = entries.iter().zip(&columns).find(|(_, c)| c.len() != n) {
-                return Err(StudyError::invalid(
-                    format!("vary[{e}]"),
-                    c.len(),
-                    &format!("zipped entries need equal counts ({} has {n})", spec.vary[entries[0]].key),
-                ));
-            }
-            (0..n).map(|i| columns.iter().map(|c| c[i].clone()).collect()).collect()
-        };
-        out.push(Group { entries, rows });
-    }
-    Ok(out)
+        (0..n).map(|i| columns.iter().map(|c| c[i].clone()).collect()).collect()
+    };
+    Ok(Group { entries, rows })
 }
 
 /// A value as the right-hand side of `--set KEY=VALUE` (floats keep a decimal point and every bit).

@@ -39,7 +39,8 @@ fn is_multiple(x: f64, unit: f64) -> bool {
 }
 
 impl Scenario {
-    /// Checks every physical rule; the first violation is returned.
+    /// Checks every physical rule, section by section in the file's order; the first violation
+    /// is returned.
     pub fn validate(&self) -> Result<(), ScenarioError> {
         if let Some(c) = self.name.chars().find(|c| c.is_control()) {
             return Err(invalid(
@@ -48,6 +49,18 @@ impl Scenario {
                 &format!("must not hold control characters ({c:?})"),
             ));
         }
+        self.validate_rotor()?;
+        self.validate_spin()?;
+        self.validate_unbalance()?;
+        self.validate_ring()?;
+        self.validate_actuator()?;
+        self.validate_timing()?;
+        self.validate_solver()?;
+        self.validate_metrics()
+    }
+
+    /// The shaft, its damping, the discs and the bearings, each on a node of the shaft.
+    fn validate_rotor(&self) -> Result<(), ScenarioError> {
         let s = &self.shaft;
         positive("shaft.youngs_modulus", s.youngs_modulus)?;
         positive("shaft.density", s.density)?;
@@ -119,6 +132,11 @@ impl Scenario {
                 "the rotor needs bearings at two different nodes at least",
             ));
         }
+        Ok(())
+    }
+
+    /// The drive speed and its profile: finite, within the speed limit, times increasing.
+    fn validate_spin(&self) -> Result<(), ScenarioError> {
         if !(self.spin.speed_rpm.is_finite() && self.spin.speed_rpm.abs() <= MAX_SPEED_RPM) {
             return Err(invalid(
                 "spin.speed_rpm",
@@ -142,6 +160,11 @@ impl Scenario {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// The unbalance: on a disc, its force or mass eccentricity, phase and onset.
+    fn validate_unbalance(&self) -> Result<(), ScenarioError> {
         let u = &self.unbalance;
         if self.disc(&u.disc).is_none() {
             return Err(invalid("unbalance.disc", format!("\"{}\"", u.disc), "must name one of the discs"));
@@ -152,6 +175,11 @@ impl Scenario {
             return Err(invalid("unbalance.phase", u.phase, "must be finite"));
         }
         non_negative("unbalance.t_on", u.t_on)?;
+        Ok(())
+    }
+
+    /// The ring around a disc, its passive mount, and the contact's friction and restitution.
+    fn validate_ring(&self) -> Result<(), ScenarioError> {
         let r = &self.ring;
         let Some(ring_disc) = self.disc(&r.disc) else {
             return Err(invalid("ring.disc", format!("\"{}\"", r.disc), "must name one of the discs"));
@@ -170,6 +198,11 @@ impl Scenario {
         if !(0.0..=1.0).contains(&self.contact.restitution) {
             return Err(invalid("contact.restitution", self.contact.restitution, "must satisfy 0 ≤ ε ≤ 1"));
         }
+        Ok(())
+    }
+
+    /// The actuators: magnets, amplifier, return spring, guidance and stops.
+    fn validate_actuator(&self) -> Result<(), ScenarioError> {
         let a = &self.actuator;
         positive("actuator.air_gap", a.air_gap)?;
         positive("actuator.bias_current", a.bias_current)?;
@@ -188,6 +221,12 @@ impl Scenario {
         if !(0.0..=1.0).contains(&a.stop_restitution) {
             return Err(invalid("actuator.stop_restitution", a.stop_restitution, "must satisfy 0 ≤ ε ≤ 1"));
         }
+        Ok(())
+    }
+
+    /// ΔtS, ΔtC = N ΔtS and t_end, a whole number of periods after the onset.
+    fn validate_timing(&self) -> Result<(), ScenarioError> {
+        let u = &self.unbalance;
         let t = &self.timing;
         positive("timing.dt_plant", t.dt_plant)?;
         positive("timing.dt_controller", t.dt_controller)?;
@@ -219,6 +258,11 @@ impl Scenario {
                 &format!("must be a multiple of timing.dt_controller = {}", t.dt_controller),
             ));
         }
+        Ok(())
+    }
+
+    /// The prox solver's tolerances and settings, and the model reduction.
+    fn validate_solver(&self) -> Result<(), ScenarioError> {
         let v = &self.solver;
         positive("solver.gap_tolerance", v.gap_tolerance)?;
         positive("solver.velocity_tolerance", v.velocity_tolerance)?;
@@ -231,6 +275,12 @@ impl Scenario {
             return Err(invalid("solver.r_factor", v.r_factor, "must satisfy 0 < α < 2"));
         }
         positive("reduction.cutoff_hz", self.reduction.cutoff_hz)?;
+        Ok(())
+    }
+
+    /// The metrics' window and thresholds: the steady window between the onset and the end.
+    fn validate_metrics(&self) -> Result<(), ScenarioError> {
+        let (t, u) = (&self.timing, &self.unbalance);
         let m = &self.metrics;
         positive("metrics.steady_window", m.steady_window)?;
         if m.steady_window > t.t_end - u.t_on {
