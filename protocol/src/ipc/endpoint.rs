@@ -1,13 +1,5 @@
-//! The iceoryx2 transport between the plant and a controller process (docs/protocol.md, feature
-//! `ipc`). Per run, under a unique prefix: `PREFIX/sensor` (SensorFrame, plant → controller),
-//! `PREFIX/command` (ActuatorCommand, controller → plant), `PREFIX/hello` (Hello, controller →
-//! plant, once), and the events `PREFIX/sensor-event`, `PREFIX/command-event` that wake a blocked
-//! peer.
-//!
-//! Waits come in bounded slices (100 ms). After each empty slice the waiter checks for SIGINT or
-//! SIGTERM, asks iceoryx2 whether the peer's node is still alive (iceoryx2 does not tell a
-//! blocked waiter that its peer died) and cleans a dead peer's resources, and gives up after the
-//! peer timeout.
+//! One side of the loop over iceoryx2: its ports, the lock-step and the real-time receives in
+//! bounded slices, and when a send wakes the peer (docs/protocol.md).
 
 use std::time::{Duration, Instant};
 
@@ -18,205 +10,18 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 
-use crate::{ActuatorCommand, SensorFrame, PROTOCOL_VERSION};
+use super::error::transport;
+use super::settings::SPIN_BUDGET;
+use super::{service_name, Hello, IpcError, Timeouts, WaitMode};
+use crate::{ActuatorCommand, SensorFrame};
 
-/// The controller's greeting: what it speaks and what it was configured for.
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("RubsimHello")]
-#[repr(C)]
-pub struct Hello {
-    /// The controller's [`PROTOCOL_VERSION`].
-    pub protocol_version: u64,
-    /// Its size of [`SensorFrame`] [bytes].
-    pub sensor_frame_size: u64,
-    /// Its size of [`ActuatorCommand`] [bytes].
-    pub command_size: u64,
-    /// Its controller period ΔtC [s].
-    pub dt_controller: f64,
-    /// The periods it will answer.
-    pub periods: u64,
-    /// How long after sending a command it keeps polling for the next frame before it may
-    /// block on the event [ns]: `u64::MAX` never blocks (spin), 0 may block at once. A promise
-    /// the plant relies on to leave out wake-ups (docs/protocol.md, "Waking the controller"),
-    /// not compared with anything.
-    pub polls_after_send_ns: u64,
-}
-
-impl Hello {
-    /// The greeting of a controller of this build for a run of `periods` periods of `dt`,
-    /// promising no polling ([`ControllerEndpoint::connect`] states its wait mode's).
-    pub fn new(dt_controller: f64, periods: u64) -> Self {
-        Self {
-            protocol_version: PROTOCOL_VERSION as u64,
-            sensor_frame_size: std::mem::size_of::<SensorFrame>() as u64,
-            command_size: std::mem::size_of::<ActuatorCommand>() as u64,
-            dt_controller,
-            periods,
-            polls_after_send_ns: 0,
-        }
-    }
-
-    /// Checks a controller's greeting against what the plant expects.
-    pub fn check(&self, expected: &Hello) -> Result<(), IpcError> {
-        let bad = |what: &str, got: String, want: String| {
-            Err(IpcError::Handshake(format!("the controller has {what} {got}, the plant {want}")))
-        };
-        if self.protocol_version != expected.protocol_version {
-            return bad("protocol version", self.protocol_version.to_string(), expected.protocol_version.to_string());
-        }
-        if (self.sensor_frame_size, self.command_size) != (expected.sensor_frame_size, expected.command_size) {
-            return bad(
-                "message sizes",
-                format!("{}/{}", self.sensor_frame_size, self.command_size),
-                format!("{}/{}", expected.sensor_frame_size, expected.command_size),
-            );
-        }
-        if self.dt_controller.to_bits() != expected.dt_controller.to_bits() || self.periods != expected.periods {
-            return bad(
-                "ΔtC/periods",
-                format!("{}/{}", self.dt_controller, self.periods),
-                format!("{}/{}", expected.dt_controller, expected.periods),
-            );
-        }
-        Ok(())
-    }
-}
-
-/// How a process waits for its peer's next message (`--wait spin|block|hybrid`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum WaitMode {
-    /// Busy-poll: lowest latency, a core each.
-    Spin,
-    /// Block on the event: frees the core, ~20 µs per wake-up.
-    Block,
-    /// Spin up to 50 µs, then block.
-    Hybrid,
-}
-
-impl WaitMode {
-    /// The command-line word: spin, block or hybrid.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Spin => "spin",
-            Self::Block => "block",
-            Self::Hybrid => "hybrid",
-        }
-    }
-
-    /// How long a waiter in this mode polls before it may block [ns]: what a controller's
-    /// [`Hello::polls_after_send_ns`] states. It takes its first look after it has sent.
-    pub fn polls_after_send_ns(self) -> u64 {
-        match self {
-            Self::Spin => u64::MAX,
-            Self::Block => 0,
-            Self::Hybrid => SPIN_BUDGET.as_nanos() as u64,
-        }
-    }
-}
-
-/// The peer timeouts a process accepts [s]: from a hundredth of a second to an hour.
-pub const PEER_TIMEOUT_RANGE_S: std::ops::RangeInclusive<f64> = 0.01..=3600.0;
-
-/// `--peer-timeout SECONDS` as every process of the protocol reads it (a clap value parser).
-pub fn parse_peer_timeout(text: &str) -> Result<Duration, String> {
-    let seconds: f64 = text.trim().parse().map_err(|_| format!("`{text}` is not a number of seconds"))?;
-    if !PEER_TIMEOUT_RANGE_S.contains(&seconds) {
-        return Err(format!(
-            "{seconds} s: must be between {} and {} s",
-            PEER_TIMEOUT_RANGE_S.start(),
-            PEER_TIMEOUT_RANGE_S.end()
-        ));
-    }
-    Ok(Duration::from_secs_f64(seconds))
-}
-
-/// Bounds on waiting.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Timeouts {
-    /// A peer that sends nothing for this long has hung (default 5 s).
-    pub peer: Duration,
-    /// The peer must connect within this (default 10 s: the peer timeout and 5 s to start).
-    pub connect: Duration,
-}
-
-impl Timeouts {
-    /// The timeouts for a peer timeout: a peer that starts must connect within it and 5 s more.
-    pub fn for_peer(peer: Duration) -> Self {
-        Self { peer, connect: peer + Duration::from_secs(5) }
-    }
-}
-
-impl Default for Timeouts {
-    fn default() -> Self {
-        Self::for_peer(Duration::from_secs(5))
-    }
-}
-
-/// Why the transport stopped.
-#[derive(Debug, thiserror::Error)]
-pub enum IpcError {
-    /// iceoryx2 reports the peer's node dead (or unknown) while waiting for it; its resources are cleaned.
-    #[error("the {peer} process died (while waiting for period k = {k})")]
-    PeerDied {
-        /// The peer's role: `plant` or `controller`.
-        peer: &'static str,
-        /// The period k whose message was awaited (0 during the handshake).
-        k: u64,
-    },
-    /// The peer is alive but sent nothing within the peer timeout.
-    #[error("the {peer} process sent nothing for {waited_s:.1} s (while waiting for period k = {k}): it hangs")]
-    PeerHung {
-        /// The peer's role: `plant` or `controller`.
-        peer: &'static str,
-        /// The period k whose message was awaited.
-        k: u64,
-        /// Wall time waited for that message [s].
-        waited_s: f64,
-    },
-    /// No peer connected its ports within the connect timeout.
-    #[error("no {peer} process connected within {waited_s:.1} s")]
-    NoPeer {
-        /// The role of the peer that never came: `plant` or `controller`.
-        peer: &'static str,
-        /// Wall time waited [s].
-        waited_s: f64,
-    },
-    /// SIGINT or SIGTERM arrived while connecting or waiting.
-    #[error("stopped by a signal")]
-    Terminated,
-    /// The peer's message is for another period than the one awaited: in lock-step every message
-    /// answers exactly the period it echoes, so a stale or early one is a protocol violation.
-    #[error("protocol violation: a message for period k = {got} while waiting for k = {expected}")]
-    OutOfOrder {
-        /// The period k of the message received.
-        got: u64,
-        /// The period k awaited.
-        expected: u64,
-    },
-    /// The controller's [`Hello`] does not match the plant's, or did not come within the peer timeout.
-    #[error("handshake: {0}")]
-    Handshake(String),
-    /// An iceoryx2 call failed (node, service or port creation, send or receive); its error in debug form.
-    #[error("iceoryx2: {0}")]
-    Transport(String),
-}
-
-fn transport(e: impl std::fmt::Debug) -> IpcError {
-    IpcError::Transport(format!("{e:?}"))
-}
-
-const SLICE: Duration = Duration::from_millis(100);
+/// A wait's slice: after each empty one the waiter checks for signals and the peer's liveness.
+pub(super) const SLICE: Duration = Duration::from_millis(100);
 /// Messages a subscriber of `PREFIX/sensor` or `PREFIX/command` holds before the oldest is lost.
 pub const SUBSCRIBER_BUFFER: usize = 64;
-const SPIN_BUDGET: Duration = Duration::from_micros(50);
 /// What a publish must come before the end of the controller's polling to leave out its
 /// wake-up [ns]: far more than a store takes to reach the other core.
 const WAKE_MARGIN_NS: u64 = 10_000;
-
-/// The service names of one run.
-pub fn service_name(prefix: &str, what: &str) -> Result<ServiceName, IpcError> {
-    ServiceName::new(&format!("{prefix}/{what}")).map_err(transport)
-}
 
 /// One side of the loop: sends `Tx`, receives `Rx`.
 pub struct Endpoint<
@@ -652,58 +457,6 @@ impl ControllerEndpoint {
         publisher.send_copy(hello).map_err(transport)?;
         Ok(endpoint)
     }
-}
-
-/// A controller process's whole life: connect, greet, answer every period with `law`, return.
-/// In lock-step every frame comes; a real-time plant goes on without the controller, and a
-/// frame the controller did not get in time is skipped: it answers the newest.
-pub fn serve(
-    prefix: &str,
-    mode: WaitMode,
-    timeouts: Timeouts,
-    hello: &Hello,
-    mut law: impl FnMut(&SensorFrame) -> ActuatorCommand,
-) -> Result<(), IpcError> {
-    let endpoint = ControllerEndpoint::connect(prefix, mode, timeouts, hello)?;
-    let mut k = 0;
-    while k < hello.periods {
-        let frame = endpoint.receive_latest(k, |f| f.k)?;
-        endpoint.send(law(&frame))?;
-        k = frame.k + 1;
-    }
-    Ok(())
-}
-
-/// Removes what dead nodes left in shared memory; returns how many were cleaned.
-pub fn cleanup_dead_nodes() -> Result<u64, IpcError> {
-    set_log_level_from_env_or(LogLevel::Error);
-    let node = NodeBuilder::new().create::<ipc::Service>().map_err(transport)?;
-    Ok(node.try_cleanup_dead_nodes().cleanups)
-}
-
-/// The services that exist under `prefix` (empty once a run has ended and its resources are
-/// gone: the check for shared-memory residue).
-pub fn services_under(prefix: &str) -> Result<Vec<String>, IpcError> {
-    set_log_level_from_env_or(LogLevel::Error);
-    let mut names = Vec::new();
-    let wanted = format!("{prefix}/");
-    ipc::Service::list(Config::global_config(), |details| {
-        let name = details.static_details.name().to_string();
-        if name.starts_with(&wanted) {
-            names.push(name);
-        }
-        CallbackProgression::Continue
-    })
-    .map_err(transport)?;
-    names.sort();
-    Ok(names)
-}
-
-/// Pins the calling process to one CPU core (docs/protocol.md: plant and controller on different
-/// cores when there are two). Best effort: a core that does not exist is ignored
-/// ([`crate::realtime::pin_to_cpu`] says why a pinning failed).
-pub fn pin_to_cpu(cpu: usize) {
-    let _ = crate::realtime::pin_to_cpu(cpu);
 }
 
 #[cfg(test)]
