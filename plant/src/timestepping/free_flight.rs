@@ -1,7 +1,7 @@
 //! How a step evaluates the free flight u_free = u_n + P [q_M; u_n] + Σ a_k Δt S⁻¹ b_k
-//! (docs/numerics.md, step 2): the choice a scenario makes ([`FreeFlight`]) and what a rig
-//! was built with ([`FreeFlightStep`]), one variant per form: the dense map, banded matrices,
-//! or blocks in modal coordinates with the DOFs beside them.
+//! (docs/numerics.md, step 2): what a rig was built with ([`FreeFlightStep`]) for the choice
+//! its parameters make ([`super::FreeFlight`]), one variant per form: the dense map, banded
+//! matrices, or blocks in modal coordinates with the DOFs beside them.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -11,35 +11,6 @@ use super::kernels::gemv_acc;
 use super::modal_block::ModalBlock;
 use super::operators::Inverse;
 use crate::linalg::axpy;
-
-/// How the free-flight map u_free = u_n + P [q_M; u_n] + Δt S⁻¹ f is evaluated.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum FreeFlight {
-    /// Each block of [`MODAL_MIN_DOFS`] to [`MODAL_MAX_DOFS`] coupled DOFs in its modal
-    /// coordinates when the spin is constant: O(n) per step. A block whose map does not
-    /// diagonalise cleanly ([`ModalForm::new`]) keeps the dense map, as does every block under a
-    /// speed profile. The DOFs left, if there are at least [`BANDED_MIN_DOFS`] of them and their
-    /// matrices are banded (half-bandwidth at most a quarter of their number), are stepped as
-    /// [`FreeFlight::Banded`] does.
-    #[default]
-    Modal,
-    /// Every DOF in physical coordinates by banded matrices: a banded LU of S per spin speed,
-    /// O(n b) per step for half-bandwidth b (a full FE shaft with Rayleigh damping).
-    Banded,
-    /// The dense n × 2n map in physical coordinates: O(n²) per step, the reference.
-    Dense,
-}
-
-/// Fewer dense DOFs than this keep the dense map under [`FreeFlight::Modal`]: their product is
-/// a few hundred multiply–adds, no more than the banded step's.
-pub const BANDED_MIN_DOFS: usize = 16;
-
-/// Blocks smaller than this keep the dense map: it costs no more than their modal coordinates.
-pub const MODAL_MIN_DOFS: usize = 5;
-/// Blocks larger than this keep the dense map: the Schur form and the inverse iteration of the
-/// 2n × 2n step map cost O(n⁴) when the rig is built (seconds at this size).
-pub const MODAL_MAX_DOFS: usize = 140;
 
 /// How a step evaluates the free flight, by DOFs (docs/numerics.md): what a run's cost per step
 /// follows from.

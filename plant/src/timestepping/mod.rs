@@ -27,14 +27,17 @@ mod simd;
 mod system;
 
 use banded::BandedStep;
+pub use free_flight::FreeFlightForm;
 use free_flight::FreeFlightStep;
-pub use free_flight::{FreeFlight, FreeFlightForm, BANDED_MIN_DOFS, MODAL_MAX_DOFS, MODAL_MIN_DOFS};
 pub use gaps::MAX_LINKS;
 use gaps::{Gap, LinkSet};
 use live_space::LiveSpace;
 pub use modal::Decompositions;
 use operators::{banded_operators, banded_step, build_operators, modal_blocks, modal_candidates, Operators};
-pub use parameters::{whole_steps, Statistics, StepError, TimeSteppingParameters};
+pub use parameters::{
+    whole_steps, FreeFlight, Statistics, StepError, TimeSteppingParameters, BANDED_MIN_DOFS, MODAL_MAX_DOFS,
+    MODAL_MIN_DOFS,
+};
 pub use positions::PositionMap;
 pub use system::{Excitation, LinearSystem, SmoothForces, Unbalance};
 

@@ -4,9 +4,9 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::banded::{half_bandwidth, BandedStep};
-use super::free_flight::{FreeFlight, BANDED_MIN_DOFS, MODAL_MAX_DOFS, MODAL_MIN_DOFS};
 use super::modal::Decompositions;
 use super::modal_block::{coupled_blocks, BlockOperators, ModalBlock};
+use super::parameters::{FreeFlight, BANDED_MIN_DOFS, MODAL_MAX_DOFS, MODAL_MIN_DOFS};
 use super::{Excitation, LinearSystem, StepError};
 
 /// S⁻¹ by columns: every column (the dense operators), or only those at the DOFs links and

@@ -1,6 +1,5 @@
 //! The stepper's parameters, its errors and its effort statistics.
 
-use super::FreeFlight;
 use crate::contact::SolverParameters;
 
 /// Relative tolerance of a whole multiple ([`whole_steps`]) [-].
@@ -13,6 +12,35 @@ pub fn whole_steps(span: f64, step: f64) -> Option<u64> {
     let n = (span / step).round();
     (n >= 1.0 && (span - n * step).abs() <= WHOLE_MULTIPLE_TOLERANCE * span.abs()).then_some(n as u64)
 }
+
+/// How the free-flight map u_free = u_n + P [q_M; u_n] + Δt S⁻¹ f is evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FreeFlight {
+    /// Each block of [`MODAL_MIN_DOFS`] to [`MODAL_MAX_DOFS`] coupled DOFs in its modal
+    /// coordinates when the spin is constant: O(n) per step. A block whose map does not
+    /// diagonalise cleanly ([`super::modal::ModalForm::new`]) keeps the dense map, as does every block under a
+    /// speed profile. The DOFs left, if there are at least [`BANDED_MIN_DOFS`] of them and their
+    /// matrices are banded (half-bandwidth at most a quarter of their number), are stepped as
+    /// [`FreeFlight::Banded`] does.
+    #[default]
+    Modal,
+    /// Every DOF in physical coordinates by banded matrices: a banded LU of S per spin speed,
+    /// O(n b) per step for half-bandwidth b (a full FE shaft with Rayleigh damping).
+    Banded,
+    /// The dense n × 2n map in physical coordinates: O(n²) per step, the reference.
+    Dense,
+}
+
+/// Fewer dense DOFs than this keep the dense map under [`FreeFlight::Modal`]: their product is
+/// a few hundred multiply–adds, no more than the banded step's.
+pub const BANDED_MIN_DOFS: usize = 16;
+
+/// Blocks smaller than this keep the dense map: it costs no more than their modal coordinates.
+pub const MODAL_MIN_DOFS: usize = 5;
+/// Blocks larger than this keep the dense map: the Schur form and the inverse iteration of the
+/// 2n × 2n step map cost O(n⁴) when the rig is built (seconds at this size).
+pub const MODAL_MAX_DOFS: usize = 140;
 
 /// Parameters of the time-stepping scheme (rapier's `IntegrationParameters` shape).
 #[derive(Debug, Clone, Copy, PartialEq)]
