@@ -370,7 +370,9 @@ mod tests {
 
     #[test]
     fn ticks_cover_the_range_with_round_steps() {
-        assert_eq!(ticks(0.0, 1.0), vec![0.0, 0.2, 0.4, 0.6000000000000001, 0.8, 1.0]);
+        let unit = ticks(0.0, 1.0);
+        assert_eq!(unit.len(), 6, "{unit:?}");
+        assert!(unit.iter().enumerate().all(|(i, t)| (t - 0.2 * i as f64).abs() < 1e-12), "{unit:?}");
         let t = ticks(-3.2e-4, 3.2e-4);
         assert!(t.len() >= 3 && t.iter().all(|x| x.abs() <= 3.2e-4));
     }

@@ -250,13 +250,24 @@ mod tests {
         assert_eq!(p.impulse[0], 0.0);
     }
 
+    /// A problem the iteration cannot finish within its budget is an error naming the law still
+    /// violated and its state; with the default budget the same problem converges, to the
+    /// sticking-or-sliding solution of the closed form.
     #[test]
     fn a_non_converging_problem_is_an_error() {
-        let mut p = problem(&[1.0, 0.0, 0.0, 1.0], &[-1.0, 5.0]);
         let law = SetValuedLaw::UnilateralFriction { mu: 0.3, restitution: 0.0 };
+        let laws = [ActiveLaw { law, first_row: 0 }];
+        let mut p = problem(&[1.0, 0.0, 0.0, 1.0], &[-1.0, 5.0]);
         let params = SolverParameters { max_iterations: 1, r_factor: 0.1, ..Default::default() };
-        let err = p.solve(&[ActiveLaw { law, first_row: 0 }], 1e-3, &params).unwrap_err();
-        assert_eq!(err.iterations, 1);
+        let err = p.solve(&laws, 1e-3, &params).unwrap_err();
+        assert_eq!((err.law, err.iterations), (0, 1));
+        // After one damped step (r = 0.1) the normal impulse is 0.1 of the 1.0 it needs.
+        assert!((err.impulse - 0.1).abs() < 1e-12, "{err:?}");
+        assert!((err.velocity + 0.9).abs() < 1e-12, "{err:?}");
+        let mut p = problem(&[1.0, 0.0, 0.0, 1.0], &[-1.0, 5.0]);
+        p.solve(&laws, 1e-3, &SolverParameters { r_factor: 0.1, ..Default::default() }).unwrap();
+        // G = I: Λ_N = 1 stops the approach, the slip of 5 m/s saturates friction at −μ Λ_N.
+        assert!((p.impulse[0] - 1.0).abs() < 1e-9 && (p.impulse[1] + 0.3).abs() < 1e-9, "{:?}", &p.impulse[..2]);
     }
 
     proptest::proptest! {
