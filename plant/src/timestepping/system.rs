@@ -71,8 +71,9 @@ pub enum Unbalance {
     /// A force of constant magnitude F_u [N]: F_u (cos(φ + β), sin(φ + β)), as the magnetic
     /// bearing applies it.
     Force(f64),
-    /// A mass unbalance m·e [kg m]: m e (Ω² (cos, sin) + Ω̇ (−sin, cos))(φ + β), the centrifugal
-    /// and the tangential (run-up) force of an eccentric mass.
+    /// A mass unbalance m·e [kg m]: m e (Ω² (cos, sin) − Ω̇ (−sin, cos))(φ + β), the reaction
+    /// of the eccentric mass on the shaft, −m e d²(cos, sin)/dt²: outward, and against the spin
+    /// while it accelerates (the mass lags), along it while it slows down.
     MassEccentricity(f64),
 }
 
@@ -85,7 +86,7 @@ impl Unbalance {
             Unbalance::Force(f) => (f * c, f * s),
             Unbalance::MassEccentricity(me) => {
                 let (radial, tangential) = (me * omega * omega, me * omega_dot);
-                (radial * c - tangential * s, radial * s + tangential * c)
+                (radial * c + tangential * s, radial * s - tangential * c)
             }
         }
     }
