@@ -1,5 +1,6 @@
 //! The rotor's damped modes with the aux node free (the rotor out of contact) and pinned (the
-//! rotor held in the auxiliary bearing): what the Campbell diagram draws.
+//! rotor held in the auxiliary bearing): what the Campbell diagram draws. The held rotor keeps
+//! the free rotor's damping (docs/rig.md "Modes").
 
 use super::parameters::rotor_definition;
 use super::RigError;
@@ -11,7 +12,8 @@ use crate::scenario::Scenario;
 pub struct RotorModes {
     /// Aux node free.
     pub free: ComplexRotor,
-    /// Aux node pinned.
+    /// Aux node pinned: the free rotor's matrices without the aux node's translations, its
+    /// damping the free rotor's.
     pub pinned: ComplexRotor,
     /// Axial position of the aux node [m].
     pub aux_z: f64,
@@ -22,10 +24,10 @@ impl RotorModes {
     pub fn of(s: &Scenario) -> Result<Self, RigError> {
         let free = rotor_definition(s, Vec::new());
         let aux = free.disc(&s.ring.disc).ok_or_else(|| RigError::UnknownDisc { name: s.ring.disc.clone() })?.node;
-        let pinned = rotor_definition(s, vec![aux]);
+        let model = free.assemble()?;
         Ok(Self {
-            free: ComplexRotor::new(&free.assemble()?)?,
-            pinned: ComplexRotor::new(&pinned.assemble()?)?,
+            free: ComplexRotor::new(&model)?,
+            pinned: ComplexRotor::new(&model.with_nodes_held(&[aux]))?,
             aux_z: free.node_z(aux),
         })
     }

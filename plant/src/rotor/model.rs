@@ -262,6 +262,35 @@ fn structural_damping(
 }
 
 impl RotorModel {
+    /// This rotor with the translations of `nodes` held at zero: its M, C, G and K restricted to
+    /// the other DOFs. The damping stays the free rotor's, as a ring that holds the aux node does
+    /// not re-damp the rotor (assembling a definition with the nodes pinned would put the modal
+    /// damping on the held rotor's own modes instead).
+    pub fn with_nodes_held(&self, nodes: &[usize]) -> RotorModel {
+        let held = |free: &usize| {
+            let global = self.free_dofs[*free];
+            let local = global % 4;
+            (local == dof::U || local == dof::V) && nodes.contains(&(global / 4))
+        };
+        let keep: Vec<usize> = (0..self.dofs()).filter(|f| !held(f)).collect();
+        let free_dofs: Vec<usize> = keep.iter().map(|&f| self.free_dofs[f]).collect();
+        let mut global_to_free = vec![None; self.global_to_free.len()];
+        for (f, &g) in free_dofs.iter().enumerate() {
+            global_to_free[g] = Some(f);
+        }
+        let mut definition = self.definition.clone();
+        definition.pinned_nodes.extend(nodes.iter().copied().filter(|n| !self.definition.pinned_nodes.contains(n)));
+        RotorModel {
+            definition,
+            mass: select(&self.mass, &keep, &keep),
+            stiffness: select(&self.stiffness, &keep, &keep),
+            damping: select(&self.damping, &keep, &keep),
+            gyroscopic: select(&self.gyroscopic, &keep, &keep),
+            free_dofs,
+            global_to_free,
+        }
+    }
+
     /// Number of free DOFs.
     pub fn dofs(&self) -> usize {
         self.free_dofs.len()
