@@ -52,19 +52,19 @@ fn the_hash_is_fnv1a() {
 #[test]
 fn the_active_reference_keeps_its_bits() {
     let got = hashes("active", "active-500rpm.toml", &["--in-process"]);
-    assert_eq!(got, (0x4ac4_a111_c8c0_f122, 0x4e6c_5f37_a258_655e), "active: (sync.log, timeseries.csv) {got:#018x?}");
+    assert_eq!(got, (0xcb0f_747f_e97c_0d0a, 0x4e6c_5f37_a258_655e), "active: (sync.log, timeseries.csv) {got:#018x?}");
 }
 
 #[test]
 fn the_full_fe_model_keeps_its_bits() {
     let got = hashes("full-fe", "active-500rpm.toml", &["--in-process", "--set", "reduction.kind=\"full\""]);
-    assert_eq!(got, (0x2bb3_7533_c214_7c70, 0x9fc2_954e_0c9d_9e43), "full FE: (sync.log, timeseries.csv) {got:#018x?}");
+    assert_eq!(got, (0x202c_5bfd_163f_a816, 0x9fc2_954e_0c9d_9e43), "full FE: (sync.log, timeseries.csv) {got:#018x?}");
 }
 
 #[test]
 fn the_passive_reference_keeps_its_bits() {
     let got = hashes("passive", "passive-500rpm.toml", &[]);
-    assert_eq!(got, (0x9dd8_eb07_386e_dd3d, 0xea42_1e99_1e9c_5cee), "passive: (sync.log, timeseries.csv) {got:#018x?}");
+    assert_eq!(got, (0x14f4_7fff_e27a_cf54, 0xea42_1e99_1e9c_5cee), "passive: (sync.log, timeseries.csv) {got:#018x?}");
 }
 
 #[test]
@@ -72,7 +72,7 @@ fn a_coast_down_keeps_its_bits() {
     let got = hashes("coast-down", "coast-down-passive.toml", &[]);
     assert_eq!(
         got,
-        (0x63c1_8231_c83b_2307, 0xdb70_82dd_56be_2763),
+        (0x957f_da8c_0469_9c5b, 0xdb70_82dd_56be_2763),
         "coast-down: (sync.log, timeseries.csv) {got:#018x?}"
     );
 }

@@ -1,5 +1,6 @@
 //! The active auxiliary bearing's actuators (docs/model.md): per axis a differential
-//! electromagnet pair driven by a current amplifier with first-order lag, a return spring,
+//! electromagnet pair driven by a current amplifier with first-order lag and a slew limit (its
+//! supply voltage over the coils' inductance), a return spring,
 //! Coulomb guidance friction and end stops. The spring enters the linear system, friction and
 //! stops are set-valued links; this module holds the magnet force law and the coil currents.
 
@@ -14,6 +15,9 @@ pub struct ActuatorParameters {
     pub force_constant: f64,
     /// Amplifier time constant τ_i [s].
     pub amplifier_time_constant: f64,
+    /// Largest rate of change of the coil current |di/dt| [A/s]: the amplifier's supply voltage
+    /// over the coil inductance, U_s/L.
+    pub slew_rate: f64,
 }
 
 impl ActuatorParameters {
@@ -23,10 +27,10 @@ impl ActuatorParameters {
         self.force_constant * ((i0 + current).powi(2) / (s0 - x).powi(2) - (i0 - current).powi(2) / (s0 + x).powi(2))
     }
 
-    /// The coil current after a step `dt` of the amplifier lag with the command held: exact
-    /// solution of τ di/dt = i_cmd − i, the command first limited to ±i0.
+    /// The coil current after a step `dt` of the amplifier with the command held: exact
+    /// solution of di/dt = clamp((i_cmd − i)/τ, ±S), the command first limited to ±i0.
     pub fn advance_current(&self, current: f64, command: f64, dt: f64) -> f64 {
-        self.advance_current_by(current, command, self.lag(dt))
+        self.advance_current_by(current, command, dt, self.lag(dt))
     }
 
     /// e^{−dt/τ_i}: the part of a current error left after `dt` [-].
@@ -35,9 +39,23 @@ impl ActuatorParameters {
     }
 
     /// [`Self::advance_current`] with the step's [`Self::lag`] computed once (the same bits).
-    pub fn advance_current_by(&self, current: f64, command: f64, lag: f64) -> f64 {
+    ///
+    /// The lag's slope (i_target − i)/τ stays within the slew rate S while |i_target − i| ≤ S τ:
+    /// then the current follows the lag's exponential alone. Beyond, it slews at ±S until it
+    /// comes within S τ of the target, and follows the exponential from there for what is left
+    /// of the step (the slope is continuous at the switch).
+    pub fn advance_current_by(&self, current: f64, command: f64, dt: f64, lag: f64) -> f64 {
         let target = command.clamp(-self.bias_current, self.bias_current);
-        target + (current - target) * lag
+        let (gap, knee) = (target - current, self.slew_rate * self.amplifier_time_constant);
+        if gap.abs() <= knee {
+            return target + (current - target) * lag;
+        }
+        let slewing = (gap.abs() - knee) / self.slew_rate;
+        if slewing >= dt {
+            return current + gap.signum() * self.slew_rate * dt;
+        }
+        let at_knee = target - gap.signum() * knee;
+        target + (at_knee - target) * (-(dt - slewing) / self.amplifier_time_constant).exp()
     }
 }
 
@@ -54,8 +72,13 @@ pub struct Coils {
 mod tests {
     use super::*;
 
-    const RIG: ActuatorParameters =
-        ActuatorParameters { air_gap: 2e-3, bias_current: 1.0, force_constant: 1e-3, amplifier_time_constant: 2e-4 };
+    const RIG: ActuatorParameters = ActuatorParameters {
+        air_gap: 2e-3,
+        bias_current: 1.0,
+        force_constant: 1e-3,
+        amplifier_time_constant: 2e-4,
+        slew_rate: f64::INFINITY,
+    };
 
     #[test]
     fn gains_at_the_centre_match_the_rig_table() {

@@ -358,17 +358,17 @@ impl Rig {
             None => self.integrator.step()?,
             Some(act) => {
                 let coils = &mut self.coils;
-                let [half, full] = self.lag;
+                let ([half, full], dt) = (self.lag, self.integrator.parameters().dt);
                 let mid = [
-                    act.advance_current_by(coils.current[0], coils.command[0], half),
-                    act.advance_current_by(coils.current[1], coils.command[1], half),
+                    act.advance_current_by(coils.current[0], coils.command[0], 0.5 * dt, half),
+                    act.advance_current_by(coils.current[1], coils.command[1], 0.5 * dt, half),
                 ];
                 self.integrator.step_with(&mut |_, q, _, out| {
                     out.push((ring_x, act.force(mid[0], q[ring_x])));
                     out.push((ring_y, act.force(mid[1], q[ring_y])));
                 })?;
                 for axis in 0..2 {
-                    coils.current[axis] = act.advance_current_by(coils.current[axis], coils.command[axis], full);
+                    coils.current[axis] = act.advance_current_by(coils.current[axis], coils.command[axis], dt, full);
                 }
             }
         }

@@ -124,6 +124,7 @@ pub fn actuator_parameters(a: &crate::scenario::Actuator) -> ActuatorParameters 
         bias_current: a.bias_current,
         force_constant: a.force_constant,
         amplifier_time_constant: a.amplifier_time_constant,
+        slew_rate: a.slew_rate,
     }
 }
 

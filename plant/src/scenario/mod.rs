@@ -271,6 +271,10 @@ pub struct Actuator {
     pub force_constant: f64,
     /// Current amplifier time constant τ_i [s] (default 2e-4).
     pub amplifier_time_constant: f64,
+    /// Largest rate of change of a coil current, the supply voltage over the coil inductance
+    /// [A/s] (default 1570.8 = 2π · 250 Hz · 1 A: the full bias current at 250 Hz, the paper's
+    /// actuator bandwidth).
+    pub slew_rate: f64,
     /// Return spring k_c per axis [N/m] (default 6e5).
     pub return_stiffness: f64,
     /// Coulomb guidance friction per axis [N] (default 2).
@@ -288,6 +292,7 @@ impl Default for Actuator {
             bias_current: 1.0,
             force_constant: 1e-3,
             amplifier_time_constant: 2e-4,
+            slew_rate: 1570.8,
             return_stiffness: 6e5,
             guidance_friction: 2.0,
             stroke: 1e-3,

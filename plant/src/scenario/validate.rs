@@ -208,6 +208,7 @@ impl Scenario {
         positive("actuator.bias_current", a.bias_current)?;
         positive("actuator.force_constant", a.force_constant)?;
         positive("actuator.amplifier_time_constant", a.amplifier_time_constant)?;
+        positive("actuator.slew_rate", a.slew_rate)?;
         non_negative("actuator.return_stiffness", a.return_stiffness)?;
         non_negative("actuator.guidance_friction", a.guidance_friction)?;
         positive("actuator.stroke", a.stroke)?;
