@@ -52,19 +52,19 @@ fn the_hash_is_fnv1a() {
 #[test]
 fn the_active_reference_keeps_its_bits() {
     let got = hashes("active", "active-500rpm.toml", &["--in-process"]);
-    assert_eq!(got, (0xcb0f_747f_e97c_0d0a, 0x4e6c_5f37_a258_655e), "active: (sync.log, timeseries.csv) {got:#018x?}");
+    assert_eq!(got, (0x553f_c573_af97_189b, 0x9ad4_56a5_ee41_749a), "active: (sync.log, timeseries.csv) {got:#018x?}");
 }
 
 #[test]
 fn the_full_fe_model_keeps_its_bits() {
     let got = hashes("full-fe", "active-500rpm.toml", &["--in-process", "--set", "reduction.kind=\"full\""]);
-    assert_eq!(got, (0x202c_5bfd_163f_a816, 0x9fc2_954e_0c9d_9e43), "full FE: (sync.log, timeseries.csv) {got:#018x?}");
+    assert_eq!(got, (0x77a8_51eb_0cd2_ab0e, 0xd826_07c9_6a61_fd5b), "full FE: (sync.log, timeseries.csv) {got:#018x?}");
 }
 
 #[test]
 fn the_passive_reference_keeps_its_bits() {
     let got = hashes("passive", "passive-500rpm.toml", &[]);
-    assert_eq!(got, (0x14f4_7fff_e27a_cf54, 0xea42_1e99_1e9c_5cee), "passive: (sync.log, timeseries.csv) {got:#018x?}");
+    assert_eq!(got, (0x3d09_43e9_28db_fccf, 0x5139_17d6_cc20_748e), "passive: (sync.log, timeseries.csv) {got:#018x?}");
 }
 
 #[test]
@@ -72,7 +72,7 @@ fn a_coast_down_keeps_its_bits() {
     let got = hashes("coast-down", "coast-down-passive.toml", &[]);
     assert_eq!(
         got,
-        (0x957f_da8c_0469_9c5b, 0xdb70_82dd_56be_2763),
+        (0x3e8e_ff44_9683_25f1, 0x4158_0642_5719_968e),
         "coast-down: (sync.log, timeseries.csv) {got:#018x?}"
     );
 }

@@ -397,6 +397,10 @@ fn an_interrupted_cosim_study_stops_and_resumes() {
 fn an_interrupted_study_in_process_keeps_the_records_of_its_point() {
     let dir = temp_dir("study", "interrupted-in-process");
     let spec = write_study(&dir, "");
+    // Points of 3 s, not 1.3 s: a 1.3 s point ran to its end between the log's first flush and
+    // the signal in one run of 25 on two loaded cores.
+    let text = std::fs::read_to_string(&spec).unwrap().replace("timing.t_end=1.3", "timing.t_end=3.0");
+    std::fs::write(&spec, text).unwrap();
     let out = dir.join("out");
     let args = [spec.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "1", "--quiet"];
     let child = spawn_study(&args);
@@ -413,7 +417,7 @@ fn an_interrupted_study_in_process_keeps_the_records_of_its_point() {
     let records = support::verified_records(&point);
     let rows = std::fs::read_to_string(point.join("timeseries.csv")).unwrap().lines().count() - 1;
     assert_eq!(rows, records, "the time series and the log hold the same periods");
-    assert!(records < 13_000, "stopped mid-run: {records} of 13 000 periods");
+    assert!(records < 30_000, "stopped mid-run: {records} of 30 000 periods");
     assert!(!point.join("outcome.json").exists(), "an interrupted point is not finished");
     assert!(!out.join("points/0001").exists(), "no point starts after the signal");
     ok(&study(&args, &[]));

@@ -267,6 +267,7 @@ impl Comparison {
         row("", each(&|c| c.label.clone()));
         row("ring", each(&|c| c.mode.to_string()));
         row("peak contact force F_k [N]", each(&|c| format!("{:.1} ", c.metrics.contact.peak_force_n)));
+        row("sustained peak F_k [N]", each(&|c| format!("{:.1} ", c.metrics.contact.sustained_peak_force_n)));
         row("RMS contact force [N]", each(&|c| format!("{:.1} ", c.metrics.contact.rms_force_n)));
         row(
             "steady mean F_k [N]",
@@ -301,8 +302,8 @@ impl Comparison {
             }),
         );
         row("ring travel per axis, peak [mm]", each(&|c| format!("{:.3} ", 1e3 * c.metrics.ring.ring_peak_axis_m)));
-        row("whirl of r_r (×spin)", each(&|c| whirl_ratio(&c.metrics.whirl.rotor)));
-        row("whirl of r_r − r_a (×spin)", each(&|c| whirl_ratio(&c.metrics.whirl.contact)));
+        row("whirl of r_r (×spin)", each(&|c| whirl_ratio(&c.metrics.whirl.rotor, &c.metrics.whirl.spin_hz)));
+        row("whirl of r_r − r_a (×spin)", each(&|c| whirl_ratio(&c.metrics.whirl.contact, &c.metrics.whirl.spin_hz)));
         row(
             "spectral resolution [Hz]",
             each(&|c| c.metrics.whirl.rotor.resolution_hz.map_or("-".into(), |r| format!("{r:.2} "))),
@@ -312,6 +313,10 @@ impl Comparison {
             let find = |c: &ColumnReport| c.against.iter().find(|a| a.baseline == b).map(|a| a.verdict);
             let cell = |c: &ColumnReport, f: &dyn Fn(&Verdict) -> String| find(c).map_or(String::new(), |v| f(&v));
             row("  peak F_k change", each(&|c| cell(c, &|v| format!("{:+.1} % ", -100.0 * v.reductions.force))));
+            row(
+                "  sustained peak F_k change",
+                each(&|c| cell(c, &|v| format!("{:+.1} % ", -100.0 * v.reductions.sustained_force))),
+            );
             row(
                 "  steady deflection change",
                 each(&|c| cell(c, &|v| format!("{:+.1} % ", -100.0 * v.reductions.deflection))),

@@ -28,8 +28,11 @@ pub const PAPER: Criteria =
 /// How a run compares with a baseline run at the same point.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Reductions {
-    /// 1 − peak F_k / baseline peak F_k [-].
+    /// 1 − peak F_k / baseline peak F_k [-]: the paper's force reduction, on one period's peak.
     pub force: f64,
+    /// 1 − sustained peak F_k / the baseline's (F_k averaged over `metrics.sustained_window`)
+    /// [-]: reported beside the paper's, judged by no criterion.
+    pub sustained_force: f64,
     /// 1 − steady max deflection / baseline's [-].
     pub deflection: f64,
     /// 1 − (peak F_k × steady deflection)/(the baseline's): both reductions in one figure, each
@@ -41,8 +44,14 @@ impl Reductions {
     /// The reductions of `run` against `baseline`.
     pub fn of(baseline: &RunMetrics, run: &RunMetrics) -> Self {
         let force = run.contact.peak_force_n / baseline.contact.peak_force_n;
+        let sustained = run.contact.sustained_peak_force_n / baseline.contact.sustained_peak_force_n;
         let deflection = run.deflection.shaft_steady_max_m.value / baseline.deflection.shaft_steady_max_m.value;
-        Self { force: 1.0 - force, deflection: 1.0 - deflection, combined: 1.0 - force * deflection }
+        Self {
+            force: 1.0 - force,
+            sustained_force: 1.0 - sustained,
+            deflection: 1.0 - deflection,
+            combined: 1.0 - force * deflection,
+        }
     }
 }
 

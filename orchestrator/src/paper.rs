@@ -9,12 +9,13 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use plant::closed_loop::Sample;
 use plant::files::write_json;
+use plant::metrics::TrackWindow;
 use plant::record::read_timeseries;
 use plant::scenario::Scenario;
 
 use crate::compare::{compare, Column};
 use crate::cosim::{run_two_process, CosimOptions};
-use crate::figures::{Chart, Series};
+use crate::figures::{Chart, Series, Style};
 use crate::in_process::run_scenario;
 use crate::map::{paper_criterion, strongest};
 use crate::study::{self, Plan, Reporting};
@@ -176,19 +177,29 @@ fn speed_pair(pair: &SpeedPair, number: usize, overrides: &[String], jobs: usize
         let dir = out.join(pair.name).join(role);
         let metrics = run_scenario(&s, setup::controller_config(&s)?, file, &dir, &decompositions)?;
         report::run_line(&s, &metrics, &dir);
-        Ok((s, Timeseries::read(&dir)?))
+        let track = plant::record::Summary::read(&dir).context("the run's summary")?.whirl_track;
+        Ok((s, Timeseries::read(&dir)?, track))
     });
-    let mut forces = Vec::new();
-    let mut deflections = Vec::new();
+    let (mut forces, mut deflections, mut whirls) = (Vec::new(), Vec::new(), Vec::new());
     for ((role, _, colour), result) in runs.iter().zip(results) {
-        let (s, series) = result?;
+        let (s, series, track) = result?;
         let label = format!("{role} ({})", s.name);
         forces.push(Series::line(label.clone(), colour, series.over_speed(&s, |x| x.contact_force)));
-        deflections.push(Series::line(label, colour, series.over_speed(&s, |x| 1e3 * x.shaft_deflection)));
+        deflections.push(Series::line(label.clone(), colour, series.over_speed(&s, |x| 1e3 * x.shaft_deflection)));
+        // Each window of the track at its mean spin; none near rest or below the noise floor.
+        let ratios = |orbit: fn(&TrackWindow) -> Option<f64>| -> Vec<(f64, f64)> {
+            track.iter().filter_map(|w| Some((60.0 * w.spin_hz, orbit(w)?))).collect()
+        };
+        whirls
+            .push(Series::line(format!("{label}, r_r"), colour, ratios(|w| w.rotor.ratio_to_spin)).styled(Style::Dots));
+        let contact = ratios(|w| w.contact.ratio_to_spin);
+        whirls.push(Series::line(format!("{label}, r_r − r_a"), colour, contact).styled(Style::Rings));
     }
-    for (what, y_label, series) in
-        [("contact-force", "F_k [N]", forces), ("deflection", "largest shaft deflection [mm]", deflections)]
-    {
+    for (what, y_label, series) in [
+        ("contact-force", "F_k [N]", forces),
+        ("deflection", "largest shaft deflection [mm]", deflections),
+        ("whirl", "whirl / spin [-]", whirls),
+    ] {
         let name = format!("fig{number}-{}-{what}.svg", pair.name);
         let chart = Chart {
             title: format!("{}: {} over spin speed", pair.name, y_label.split(" [").next().unwrap_or(y_label)),

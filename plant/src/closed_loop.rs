@@ -33,6 +33,9 @@ pub struct Sample {
     pub held: bool,
     /// Largest number of prox iterations in a step of the period.
     pub contact_iterations: usize,
+    /// Plant steps of the period in which the rotor–ring contact carried load (normal impulse
+    /// above zero) [-]: the time in contact at the step's resolution.
+    pub contact_steps: usize,
 }
 
 /// Why a run stopped early.
@@ -130,6 +133,7 @@ impl Published {
             command,
             held,
             contact_iterations: period.max_iterations,
+            contact_steps: period.contact_steps,
         }
     }
 }

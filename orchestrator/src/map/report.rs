@@ -226,7 +226,10 @@ impl MapReport {
             for key in &self.conditions {
                 print!("{:>6} ", heading(key));
             }
-            print!("| {:>8} {:>8} {:>7} {:>8} {:>7} {:>6}", "r_r/Ω", "r_N/Ω", "contact", "peak N", "defl mm", "ring");
+            print!(
+                "| {:>8} {:>8} {:>7} {:>8} {:>8} {:>7} {:>6}",
+                "r_r/Ω", "r_N/Ω", "contact", "peak N", "sust. N", "defl mm", "ring"
+            );
             for p in &passive {
                 let short: String = p.label.chars().take(19).collect();
                 print!(" | {:>23}", format!("vs {short}"));
@@ -238,13 +241,14 @@ impl MapReport {
                 }
                 print!("| ");
                 match &point.metrics {
-                    None => print!("{:<48}", format!("failed: {}", point.error.as_deref().unwrap_or(""))),
+                    None => print!("{:<57}", format!("failed: {}", point.error.as_deref().unwrap_or(""))),
                     Some(m) => print!(
-                        "{:>8} {:>8} {:>7.3} {:>8.1} {:>7.3} {:>6.3}",
-                        whirl_ratio(&m.whirl.rotor),
-                        whirl_ratio(&m.whirl.contact),
+                        "{:>8} {:>8} {:>7.3} {:>8.1} {:>8.1} {:>7.3} {:>6.3}",
+                        whirl_ratio(&m.whirl.rotor, &m.whirl.spin_hz),
+                        whirl_ratio(&m.whirl.contact, &m.whirl.spin_hz),
                         m.contact.steady_contact_fraction.value,
                         m.contact.peak_force_n,
+                        m.contact.sustained_peak_force_n,
                         1e3 * m.deflection.shaft_steady_max_m.value,
                         1e3 * m.ring.ring_peak_axis_m
                     ),

@@ -39,8 +39,9 @@ pub(super) fn metric_keys() -> Vec<String> {
 }
 
 /// The figures of a paper criterion, after its pass flag.
-const PAPER_FIGURES: [&str; 9] = [
+const PAPER_FIGURES: [&str; 10] = [
     "force_reduction",
+    "sustained_force_reduction",
     "deflection_reduction",
     "combined_reduction",
     "margin",
@@ -271,10 +272,11 @@ pub(super) fn judge(
                     _ => None,
                 };
                 out.push((c.name.clone(), verdict.map_or(Cell::Empty, |v| Cell::Bool(v.success))));
-                let figures: [Option<Cell>; 9] = match verdict {
+                let figures: [Option<Cell>; 10] = match verdict {
                     None => Default::default(),
                     Some(v) => [
                         Some(Cell::Number(v.reductions.force)),
+                        Some(Cell::Number(v.reductions.sustained_force)),
                         Some(Cell::Number(v.reductions.deflection)),
                         Some(Cell::Number(v.reductions.combined)),
                         Some(Cell::Number(v.margin)),

@@ -3,6 +3,7 @@
 //! the actuators deliver, and the steadiness of every figure of the steady window.
 
 mod steady;
+mod track;
 mod whirl;
 
 use num_complex::Complex;
@@ -10,7 +11,10 @@ use protocol::Phase;
 use serde::{Deserialize, Serialize};
 
 pub use steady::Steady;
+pub use track::{TrackWhirl, TrackWindow};
 pub use whirl::{dominant_frequency, Whirl, WhirlDirection};
+
+use track::Track;
 
 use crate::closed_loop::Sample;
 use crate::scenario::Scenario;
@@ -24,14 +28,27 @@ pub struct MetricWindows {
     pub t_end: f64,
     /// Length of the steady part at the end of the run [s].
     pub steady_window: f64,
-    /// Contact threshold on F_k [N].
+    /// F_k above this makes the first contact [N].
     pub contact_threshold: f64,
+    /// Plant steps per controller period N [-]: the resolution of the time in contact.
+    pub steps_per_period: u64,
+    /// Controller periods the sustained peak averages F_k over [-].
+    pub sustained_periods: usize,
+    /// Controller periods of a window of the whirl along the run [-].
+    pub whirl_periods: usize,
     /// RMS orbit amplitude below which there is no whirl [m].
     pub whirl_noise_floor: f64,
     /// Largest relative drift between the steady window's halves of a steady figure [-].
     pub drift_limit: f64,
     /// The ring is on actuators (active mode); without, the actuator figures are zero.
     pub actuated: bool,
+}
+
+/// The controller periods that cover `window` [-]: its length over ΔtC, rounded up (a window
+/// that is a whole multiple of ΔtC to 1e-9 takes that multiple).
+fn periods_covering(window: f64, dt_controller: f64) -> usize {
+    crate::timestepping::whole_steps(window, dt_controller).unwrap_or_else(|| (window / dt_controller).ceil() as u64)
+        as usize
 }
 
 impl MetricWindows {
@@ -42,6 +59,9 @@ impl MetricWindows {
             t_end: s.timing.t_end,
             steady_window: s.metrics.steady_window,
             contact_threshold: s.metrics.contact_threshold,
+            steps_per_period: s.steps_per_period(),
+            sustained_periods: periods_covering(s.metrics.sustained_window, s.timing.dt_controller).max(1),
+            whirl_periods: periods_covering(s.metrics.whirl_window, s.timing.dt_controller).max(16),
             whirl_noise_floor: s.metrics.whirl_noise_floor,
             drift_limit: s.metrics.drift_limit,
             actuated: s.mode == crate::scenario::Mode::Active,
@@ -52,11 +72,16 @@ impl MetricWindows {
 /// Contact-force metrics.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ContactMetrics {
-    /// Peak F_k over [t_on, t_end] [N].
+    /// Peak F_k over [t_on, t_end] [N]: one period's impulse over ΔtC, the paper's peak.
     pub peak_force_n: f64,
+    /// Peak of F_k averaged over `metrics.sustained_window` (1 ms) over [t_on, t_end] [N]: a
+    /// force the contact bore for that long, not one period's impact.
+    #[serde(default)]
+    pub sustained_peak_force_n: f64,
     /// RMS of F_k over [t_on, t_end] [N].
     pub rms_force_n: f64,
-    /// Fraction of steady periods with F_k above the threshold [-].
+    /// Fraction of the steady part's plant steps in which the contact carried load [-]: a graze
+    /// of one step counts a step, not a period.
     pub steady_contact_fraction: Steady,
     /// Mean F_k over the steady part [N].
     pub steady_mean_force_n: Steady,
@@ -84,8 +109,9 @@ pub struct DeflectionMetrics {
 /// the centre may whirl forward).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct WhirlMetrics {
-    /// Mean spin frequency over the steady part, from the encoder angle [Hz].
-    pub spin_hz: f64,
+    /// Mean spin frequency over the steady part, from the encoder angle [Hz]; a speed sweep's
+    /// drifts, and its whirl ratios are no steady figure.
+    pub spin_hz: Steady,
     /// Whirl of the rotor centre r_r.
     pub rotor: Whirl,
     /// Whirl of the contact direction r_r − r_a.
@@ -195,6 +221,11 @@ pub struct Accumulator {
     window_count: usize,
     peak_force: f64,
     sum_force_squared: f64,
+    /// F_k of the last `sustained_periods` periods of the window, oldest first.
+    recent: std::collections::VecDeque<f64>,
+    sustained_peak: f64,
+    /// The whirl along the run.
+    track: Track,
     shaft_peak: f64,
     aux_peak: f64,
     /// First period in contact, and the peak F_k of the 20 ms from it.
@@ -224,6 +255,9 @@ impl Accumulator {
             window_count: 0,
             peak_force: 0.0,
             sum_force_squared: 0.0,
+            recent: std::collections::VecDeque::with_capacity(w.sustained_periods),
+            sustained_peak: 0.0,
+            track: Track::new(w.whirl_periods, w.whirl_noise_floor),
             shaft_peak: 0.0,
             aux_peak: 0.0,
             first_contact: None,
@@ -268,6 +302,16 @@ impl Accumulator {
         let f = s.contact_force;
         self.peak_force = self.peak_force.max(f);
         self.sum_force_squared += f * f;
+        if self.recent.len() == self.w.sustained_periods {
+            self.recent.pop_front();
+        }
+        self.recent.push_back(f);
+        if self.recent.len() == self.w.sustained_periods {
+            // Summed oldest first every period: no running sum to drift.
+            let mean = self.recent.iter().sum::<f64>() / self.recent.len() as f64;
+            self.sustained_peak = self.sustained_peak.max(mean);
+        }
+        self.track.push(s);
         self.shaft_peak = self.shaft_peak.max(s.shaft_deflection);
         self.aux_peak = self.aux_peak.max(s.frame.rotor_x.hypot(s.frame.rotor_y));
         match &mut self.first_contact {
@@ -282,21 +326,23 @@ impl Accumulator {
 
     /// The metrics of everything pushed; the run need not have reached t_end (a failed run).
     pub fn finish(self) -> RunMetrics {
+        self.finish_with_track().0
+    }
+
+    /// [`Self::finish`] and the whirl along the run.
+    pub fn finish_with_track(self) -> (RunMetrics, Vec<TrackWindow>) {
         let w = &self.w;
         let steady = &self.steady;
         let steady_from = w.t_end - w.steady_window;
         let aux = |s: &Sample| s.frame.rotor_x.hypot(s.frame.rotor_y);
-        let in_contact = |s: &Sample| s.contact_force > w.contact_threshold;
         let limit = w.drift_limit;
         let contact = ContactMetrics {
             peak_force_n: self.peak_force,
+            sustained_peak_force_n: self.sustained_peak,
             rms_force_n: (self.sum_force_squared / self.window_count.max(1) as f64).sqrt(),
             steady_contact_fraction: Steady::of(steady, limit, |part| {
-                if part.is_empty() {
-                    0.0
-                } else {
-                    part.iter().filter(|s| in_contact(s)).count() as f64 / part.len() as f64
-                }
+                let steps = part.iter().map(|s| s.contact_steps as u64).sum::<u64>();
+                steps as f64 / (part.len().max(1) as u64 * w.steps_per_period.max(1)) as f64
             }),
             steady_mean_force_n: Steady::of(steady, limit, |part| mean(part.iter().map(|s| s.contact_force))),
             first_contact_s: self.first_contact.map(|c| c.0),
@@ -309,7 +355,7 @@ impl Accumulator {
             aux_steady_max_m: Steady::of(steady, limit, |part| max(part.iter().map(aux))),
         };
         let dt = if steady.len() > 1 { steady[1].frame.t - steady[0].frame.t } else { 0.0 };
-        let spin = spin_hz(steady);
+        let spin = Steady::of(steady, limit, spin_hz);
         let floor = w.whirl_noise_floor;
         let rotor: Vec<Complex<f64>> = steady.iter().map(|s| Complex::new(s.frame.rotor_x, s.frame.rotor_y)).collect();
         let relative: Vec<Complex<f64>> = steady
@@ -321,8 +367,8 @@ impl Accumulator {
             .collect();
         let whirl = WhirlMetrics {
             spin_hz: spin,
-            rotor: Whirl::of(&rotor, dt, spin, floor, limit),
-            contact: Whirl::of(&relative, dt, spin, floor, limit),
+            rotor: Whirl::of(&rotor, dt, spin.value, floor, limit),
+            contact: Whirl::of(&relative, dt, spin.value, floor, limit),
         };
         let ring = RingMetrics {
             activated_s: self.activated,
@@ -347,6 +393,7 @@ impl Accumulator {
             ("contact.steady_mean_force_n", contact.steady_mean_force_n),
             ("deflection.shaft_steady_max_m", deflection.shaft_steady_max_m),
             ("deflection.aux_steady_max_m", deflection.aux_steady_max_m),
+            ("whirl.spin_hz", whirl.spin_hz),
             ("whirl.rotor.frequency_hz", whirl.rotor.frequency_hz),
             ("whirl.contact.frequency_hz", whirl.contact.frequency_hz),
         ];
@@ -358,7 +405,7 @@ impl Accumulator {
             steady: transient.is_empty(),
             transient,
         };
-        RunMetrics { contact, deflection, whirl, ring, actuator, steadiness }
+        (RunMetrics { contact, deflection, whirl, ring, actuator, steadiness }, self.track.finish())
     }
 }
 
@@ -384,6 +431,9 @@ mod tests {
             t_end: 100.0,
             steady_window: 0.01,
             contact_threshold: 1e-3,
+            steps_per_period: 10,
+            sustained_periods: 10,
+            whirl_periods: 5000,
             whirl_noise_floor: 1e-8,
             drift_limit: 0.01,
             actuated: false,
@@ -425,6 +475,9 @@ mod tests {
             t_end: 0.0016,
             steady_window: 0.0004,
             contact_threshold: 1e-3,
+            steps_per_period: 10,
+            sustained_periods: 10,
+            whirl_periods: 5000,
             whirl_noise_floor: 1e-8,
             drift_limit: 0.01,
             actuated: true,

@@ -42,7 +42,8 @@ pub struct Whirl {
     /// Dominant frequency of x + i y, signed (+ counter-clockwise about +z) [Hz]; 0 without an
     /// orbit above the noise floor.
     pub frequency_hz: Steady,
-    /// frequency_hz / spin frequency over the same window (null at standstill or without whirl).
+    /// frequency_hz / spin frequency over the same window (null without whirl, and near rest:
+    /// |spin| below `resolution_hz`).
     pub ratio_to_spin: Option<f64>,
     /// RMS orbit amplitude about the mean [m].
     pub rms_amplitude_m: f64,
@@ -66,19 +67,17 @@ impl Whirl {
             tone(second).map_or(0.0, |t| t.frequency_hz),
             drift_limit,
         );
-        let ratio_to_spin = (whole.is_some() && spin_hz != 0.0).then(|| frequency / spin_hz);
+        let resolution_hz = (orbit.len() >= MIN_SAMPLES && dt > 0.0).then(|| 2.0 / (orbit.len() as f64 * dt));
+        // Near rest (|spin| below the resolution) a ratio means nothing: a free mode ringing on
+        // a stopped shaft is no whirl of ×13.
+        let spinning = resolution_hz.is_some_and(|r| spin_hz.abs() >= r);
+        let ratio_to_spin = (whole.is_some() && spinning).then(|| frequency / spin_hz);
         let direction = match ratio_to_spin {
             Some(r) if r > 0.0 => WhirlDirection::Forward,
             Some(r) if r < 0.0 => WhirlDirection::Backward,
             _ => WhirlDirection::None,
         };
-        Self {
-            direction,
-            frequency_hz,
-            ratio_to_spin,
-            rms_amplitude_m: rms_about_mean(orbit),
-            resolution_hz: (orbit.len() >= MIN_SAMPLES && dt > 0.0).then(|| 2.0 / (orbit.len() as f64 * dt)),
-        }
+        Self { direction, frequency_hz, ratio_to_spin, rms_amplitude_m: rms_about_mean(orbit), resolution_hz }
     }
 
     /// Whether the whirl is forward and synchronous: |whirl/spin − 1| ≤ `tolerance`.
@@ -99,6 +98,12 @@ fn rms_about_mean(orbit: &[Complex<f64>]) -> f64 {
     }
     let mean = orbit.iter().sum::<Complex<f64>>() / orbit.len() as f64;
     (orbit.iter().map(|z| (z - mean).norm_sqr()).sum::<f64>() / orbit.len() as f64).sqrt()
+}
+
+/// The dominant frequency of the orbit about its mean [Hz]; `None` when it is too short or its
+/// RMS amplitude is below `noise_floor`.
+pub(super) fn dominant_tone_hz(orbit: &[Complex<f64>], dt: f64, noise_floor: f64) -> Option<f64> {
+    dominant_tone(orbit, dt, noise_floor).map(|t| t.frequency_hz)
 }
 
 /// The dominant tone of the orbit about its mean; `None` when it is too short or its RMS

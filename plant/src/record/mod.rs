@@ -105,8 +105,9 @@ impl Recorder {
             transport: self.transport,
             free_flight: Some(rig.integrator().free_flight_form()),
         };
-        let mut summary = Summary::new(s, scenario_file, transport, error, metrics.finish(), performance, "plant");
-        summary.realtime = self.realtime;
+        let (metrics, whirl_track) = metrics.finish_with_track();
+        let mut summary = Summary::new(s, scenario_file, transport, error, metrics, performance, "plant");
+        (summary.realtime, summary.whirl_track) = (self.realtime, whirl_track);
         write_json(&dir.join("summary.json"), &summary)?;
         Ok(summary)
     }

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::closed_loop::Sample;
 use crate::link::Transport;
-use crate::metrics::{Accumulator, MetricWindows, RunMetrics};
+use crate::metrics::{Accumulator, MetricWindows, RunMetrics, TrackWindow};
 use crate::pacing::RealtimeReport;
 use crate::scenario::{Mode, Scenario};
 use crate::timestepping::FreeFlightForm;
@@ -91,6 +91,10 @@ pub struct Summary {
     /// A real-time run's timing: lateness, wake-up error, misses, scheduling (docs/realtime.md).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub realtime: Option<RealtimeReport>,
+    /// The whirl along the run: consecutive windows of `metrics.whirl_window` from the onset,
+    /// each with its spin (docs/metrics.md "Whirl along the run").
+    #[serde(default)]
+    pub whirl_track: Vec<TrackWindow>,
 }
 
 impl Summary {
@@ -121,6 +125,7 @@ impl Summary {
             performance,
             recorded_by: recorded_by.into(),
             realtime: None,
+            whirl_track: Vec::new(),
         }
     }
 
@@ -158,7 +163,9 @@ impl Summary {
             free_flight: None,
         };
         let error = format!("{error} (summary written by the orchestrator from {periods} recorded periods)");
-        Self::new(s, scenario_file, transport, Some(error), metrics.finish(), performance, "orchestrator")
+        let (metrics, whirl_track) = metrics.finish_with_track();
+        let summary = Self::new(s, scenario_file, transport, Some(error), metrics, performance, "orchestrator");
+        Self { whirl_track, ..summary }
     }
 
     /// Reads `dir/summary.json`.

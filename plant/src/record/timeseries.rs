@@ -13,11 +13,12 @@ use crate::files::create_file;
 /// [t_k, t_k + ΔtC].
 /// The actuator columns are zero for a passive ring; `phase` is the controller's (0 inactive,
 /// 1 approach, 2 contact) and `command_*` is u_k, applied from t_{k+1}; `actuator_force_*` is
-/// the magnet force on the ring at t_k (coil current and ring position at t_k).
+/// the magnet force on the ring at t_k (coil current and ring position at t_k); `contact_steps`
+/// counts the plant steps of [t_k, t_k + ΔtC] in which the contact carried load.
 pub const CSV_HEADER: &str =
     "t_s,rotor_x_m,rotor_y_m,ring_x_m,ring_y_m,shaft_max_deflection_m,contact_force_n,stop_force_n,\
 encoder_angle_rad,coil_current_x_a,coil_current_y_a,command_x_a,command_y_a,phase,contact_iterations,\
-actuator_force_x_n,actuator_force_y_n";
+actuator_force_x_n,actuator_force_y_n,contact_steps";
 
 /// The columns of [`CSV_HEADER`].
 const CSV_COLUMNS: usize = {
@@ -80,6 +81,8 @@ impl TimeseriesWriter {
             self.row.push(',');
             self.row.push_str(self.floats.format(x));
         }
+        self.row.push(',');
+        self.row.push_str(integers.format(s.contact_steps));
         self.row.push('\n');
         self.out.write_all(self.row.as_bytes())
     }
@@ -165,6 +168,7 @@ fn parse_row(line: &str, k: u64) -> Result<Sample, &'static str> {
         command: protocol::ActuatorCommand { k, current_x: v[11], current_y: v[12], phase: v[13] as u64 },
         held: false,
         contact_iterations: v[14] as usize,
+        contact_steps: v[17] as usize,
     })
 }
 
@@ -173,7 +177,7 @@ mod tests {
     use super::*;
 
     /// What the writer puts in `timeseries.csv`, `read_timeseries` gives back bit for bit, the
-    /// actuator forces of the last two columns included.
+    /// actuator forces and the steps in contact of the last columns included.
     #[test]
     fn the_time_series_reads_back_what_was_written() {
         let samples: Vec<Sample> = (0..5u64)
@@ -197,6 +201,7 @@ mod tests {
                     command: protocol::ActuatorCommand { k, current_x: 0.25 * x, current_y: -0.125 * x, phase: k % 3 },
                     held: false,
                     contact_iterations: k as usize * 7,
+                    contact_steps: k as usize % 11,
                 }
             })
             .collect();
@@ -209,13 +214,18 @@ mod tests {
         }
         writer.finish().unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
-        assert!(text.starts_with(CSV_HEADER) && CSV_HEADER.ends_with(",actuator_force_x_n,actuator_force_y_n"));
+        assert!(
+            text.starts_with(CSV_HEADER)
+                && CSV_HEADER.ends_with(",actuator_force_x_n,actuator_force_y_n,contact_steps")
+        );
         let back = read_timeseries(&path).unwrap();
         std::fs::remove_dir_all(&dir).unwrap();
         assert_eq!(back, samples);
         let x = 5.0 / 3.0;
         assert_eq!(back[4].actuator_force, [123.456 * x, -1.0 / (7.0 * x)]);
+        assert_eq!(back[4].contact_steps, 4);
     }
+
     /// A row cut by a kill (no line end) is left out; a row that is not numbers ends the rows
     /// with an error naming it, after the rows before it.
     #[test]

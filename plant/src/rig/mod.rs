@@ -115,6 +115,9 @@ pub struct PeriodResult {
     pub stop_impulse: f64,
     /// Largest number of prox iterations in a step.
     pub max_iterations: usize,
+    /// Steps whose rotor–ring normal impulse was above zero: the contact closed and carrying
+    /// load [-].
+    pub contact_steps: usize,
 }
 
 /// The active ring's guidance friction (x, y) and end stops (±x, ±y) as links.
@@ -398,6 +401,7 @@ impl Rig {
             result.contact_impulse += step.contact_impulse;
             result.stop_impulse += step.stop_impulse;
             result.max_iterations = result.max_iterations.max(step.iterations);
+            result.contact_steps += usize::from(step.contact_impulse > 0.0);
         }
         Ok(result)
     }

@@ -364,13 +364,22 @@ pub struct Metrics {
     /// Length of the "steady" part at the end of the run [s] (default 2: a Hann resolution of
     /// 1 Hz, so the synchronous whirl at 8.33 Hz is told from the rotor's 11.5 Hz mode).
     pub steady_window: f64,
-    /// A period counts as in contact when F_k exceeds this [N] (default 1e-3).
+    /// The first contact after the onset is the first period whose F_k exceeds this [N]
+    /// (default 1e-3).
     pub contact_threshold: f64,
     /// Below this RMS orbit amplitude the whirl is "none" [m] (default 1e-8).
     pub whirl_noise_floor: f64,
     /// A steady figure whose relative drift between the two halves of the steady part exceeds
     /// this is flagged as transient [-] (default 0.01).
     pub drift_limit: f64,
+    /// The sustained peak contact force is the peak of F_k averaged over the controller periods
+    /// that cover this, one at least [s] (default 1e-3: ten periods, longer than an impact,
+    /// shorter than a spin period).
+    pub sustained_window: f64,
+    /// The whirl along the run is taken over consecutive windows of the controller periods that
+    /// cover this, 16 at least, from the onset [s] (default 0.5: a Hann resolution of 4 Hz; the
+    /// speed of a 10 s run-up moves 1.5 Hz in it).
+    pub whirl_window: f64,
 }
 
 impl Default for Scenario {
@@ -487,7 +496,14 @@ impl Default for ReductionSpec {
 
 impl Default for Metrics {
     fn default() -> Self {
-        Self { steady_window: 2.0, contact_threshold: 1e-3, whirl_noise_floor: 1e-8, drift_limit: 0.01 }
+        Self {
+            steady_window: 2.0,
+            contact_threshold: 1e-3,
+            whirl_noise_floor: 1e-8,
+            drift_limit: 0.01,
+            sustained_window: 1e-3,
+            whirl_window: 0.5,
+        }
     }
 }
 

@@ -294,6 +294,8 @@ impl Scenario {
         non_negative("metrics.contact_threshold", m.contact_threshold)?;
         non_negative("metrics.whirl_noise_floor", m.whirl_noise_floor)?;
         positive("metrics.drift_limit", m.drift_limit)?;
+        positive("metrics.sustained_window", m.sustained_window)?;
+        positive("metrics.whirl_window", m.whirl_window)?;
         Ok(())
     }
 }
