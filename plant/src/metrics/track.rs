@@ -6,7 +6,7 @@
 use num_complex::Complex;
 use serde::{Deserialize, Serialize};
 
-use super::whirl::dominant_tone_hz;
+use super::whirl::interpolated_tone_hz;
 use crate::closed_loop::Sample;
 
 /// One orbit's whirl in a window of the track.
@@ -89,7 +89,7 @@ impl Track {
         let spin_hz = if t1 > t0 { (phi1 - phi0) / (std::f64::consts::TAU * (t1 - t0)) } else { 0.0 };
         let resolution_hz = 2.0 / (self.rotor.len() as f64 * dt);
         let whirl = |orbit: &[Complex<f64>]| {
-            let frequency_hz = dominant_tone_hz(orbit, dt, self.noise_floor);
+            let frequency_hz = interpolated_tone_hz(orbit, dt, self.noise_floor);
             let ratio_to_spin = frequency_hz.filter(|_| spin_hz.abs() >= resolution_hz).map(|f| f / spin_hz);
             TrackWhirl { frequency_hz, ratio_to_spin }
         };

@@ -100,26 +100,39 @@ fn rms_about_mean(orbit: &[Complex<f64>]) -> f64 {
     (orbit.iter().map(|z| (z - mean).norm_sqr()).sum::<f64>() / orbit.len() as f64).sqrt()
 }
 
-/// The dominant frequency of the orbit about its mean [Hz]; `None` when it is too short or its
-/// RMS amplitude is below `noise_floor`.
-pub(super) fn dominant_tone_hz(orbit: &[Complex<f64>], dt: f64, noise_floor: f64) -> Option<f64> {
-    dominant_tone(orbit, dt, noise_floor).map(|t| t.frequency_hz)
+/// The dominant frequency of the orbit about its mean from the interpolated FFT peak
+/// ([`interpolated_frequency`]) [Hz]; `None` when it is too short or its RMS amplitude is below
+/// `noise_floor`.
+pub(super) fn interpolated_tone_hz(orbit: &[Complex<f64>], dt: f64, noise_floor: f64) -> Option<f64> {
+    about_mean(orbit, dt, noise_floor).map(|centred| interpolated_frequency(&centred, dt))
 }
 
 /// The dominant tone of the orbit about its mean; `None` when it is too short or its RMS
 /// amplitude is below `noise_floor`.
 fn dominant_tone(orbit: &[Complex<f64>], dt: f64, noise_floor: f64) -> Option<Tone> {
+    about_mean(orbit, dt, noise_floor).map(|centred| Tone { frequency_hz: dominant_frequency(&centred, dt) })
+}
+
+/// The orbit about its mean; `None` when it is too short for a spectrum or its RMS amplitude is
+/// below `noise_floor`.
+fn about_mean(orbit: &[Complex<f64>], dt: f64, noise_floor: f64) -> Option<Vec<Complex<f64>>> {
     if orbit.len() < MIN_SAMPLES || dt <= 0.0 || rms_about_mean(orbit) < noise_floor {
         return None;
     }
     let mean = orbit.iter().sum::<Complex<f64>>() / orbit.len() as f64;
-    let centred: Vec<Complex<f64>> = orbit.iter().map(|z| z - mean).collect();
-    Some(Tone { frequency_hz: dominant_frequency(&centred, dt) })
+    Some(orbit.iter().map(|z| z - mean).collect())
 }
 
-/// Peak of the Hann-windowed spectrum: coarse on an 8× zero-padded FFT, then refined by
-/// golden-section search on the continuous DTFT magnitude (exact for a single tone).
-pub fn dominant_frequency(signal: &[Complex<f64>], dt: f64) -> f64 {
+thread_local! {
+    /// The FFT plans of this thread, one per length: the whirl along the run takes a spectrum of
+    /// the same length every window, and planning one costs more than the transform. A plan
+    /// depends only on the length and the processor, so the cache changes no bit.
+    static PLANNER: std::cell::RefCell<FftPlanner<f64>> = std::cell::RefCell::new(FftPlanner::new());
+}
+
+/// The Hann-windowed signal and the squared magnitude of its 8× zero-padded FFT, with the bin
+/// spacing [Hz].
+fn padded_spectrum(signal: &[Complex<f64>], dt: f64) -> (Vec<Complex<f64>>, Vec<f64>, f64) {
     let n = signal.len();
     let windowed: Vec<Complex<f64>> = signal
         .iter()
@@ -129,10 +142,37 @@ pub fn dominant_frequency(signal: &[Complex<f64>], dt: f64) -> f64 {
     let padded_len = (8 * n).next_power_of_two();
     let mut buffer = windowed.clone();
     buffer.resize(padded_len, Complex::new(0.0, 0.0));
-    FftPlanner::new().plan_fft_forward(padded_len).process(&mut buffer);
-    let peak = (0..padded_len).max_by(|&a, &b| buffer[a].norm_sqr().total_cmp(&buffer[b].norm_sqr())).unwrap_or(0);
-    let df = 1.0 / (padded_len as f64 * dt);
-    let signed_bin = if peak > padded_len / 2 { peak as f64 - padded_len as f64 } else { peak as f64 };
+    PLANNER.with_borrow_mut(|planner| planner.plan_fft_forward(padded_len)).process(&mut buffer);
+    (windowed, buffer.iter().map(|z| z.norm_sqr()).collect(), 1.0 / (padded_len as f64 * dt))
+}
+
+/// The highest bin of a spectrum, signed (negative frequencies in the upper half).
+fn peak_bin(power: &[f64]) -> (usize, f64) {
+    let len = power.len();
+    let peak = (0..len).max_by(|&a, &b| power[a].total_cmp(&power[b])).unwrap_or(0);
+    (peak, if peak > len / 2 { peak as f64 - len as f64 } else { peak as f64 })
+}
+
+/// The peak of the Hann-windowed spectrum from the 8× zero-padded FFT alone, interpolated by the
+/// parabola through the logarithms of the three bins around it [Hz]: within 1e-4 of a bin of
+/// [`dominant_frequency`], at a fraction of its cost (no DTFT evaluations).
+/// The whirl along the run takes one every window.
+pub(super) fn interpolated_frequency(signal: &[Complex<f64>], dt: f64) -> f64 {
+    let (_, power, df) = padded_spectrum(signal, dt);
+    let (peak, signed_bin) = peak_bin(&power);
+    let len = power.len();
+    let ln = |i: usize| power[i].max(f64::MIN_POSITIVE).ln();
+    let (below, at, above) = (ln((peak + len - 1) % len), ln(peak), ln((peak + 1) % len));
+    let curvature = below - 2.0 * at + above;
+    let offset = if curvature < 0.0 { 0.5 * (below - above) / curvature } else { 0.0 };
+    (signed_bin + offset) * df
+}
+
+/// Peak of the Hann-windowed spectrum: coarse on an 8× zero-padded FFT, then refined by
+/// golden-section search on the continuous DTFT magnitude (exact for a single tone).
+pub fn dominant_frequency(signal: &[Complex<f64>], dt: f64) -> f64 {
+    let (windowed, power, df) = padded_spectrum(signal, dt);
+    let (_, signed_bin) = peak_bin(&power);
     let magnitude = |f: f64| {
         let step = Complex::from_polar(1.0, -std::f64::consts::TAU * f * dt);
         let mut phasor = Complex::new(1.0, 0.0);
@@ -177,6 +217,31 @@ mod tests {
                 parts.iter().map(|&(amp, f, phase)| Complex::from_polar(amp, TAU * f * t + phase)).sum()
             })
             .collect()
+    }
+
+    /// The interpolated FFT peak against the refined one, for tones across a bin of the 8×
+    /// padded spectrum (0.153 Hz over 0.5 s), forward and backward, alone and with a 1 % tone at
+    /// 3 Hz: within 1e-4 of a bin of each other (measured ≤ 7.4e-5), and the refined peak of a
+    /// lone tone within 1e-5 of a bin of it (≤ 5.0e-6). The second tone's leakage moves both,
+    /// by up to 4.6e-3 of a bin near it.
+    #[test]
+    fn the_interpolated_peak_is_within_a_ten_thousandth_of_a_bin_of_the_refined_one() {
+        let (dt, n) = (1e-4, 5000usize);
+        let bin = 1.0 / ((8 * n).next_power_of_two() as f64 * dt);
+        for f in [8.33, -26.3, 11.49, 123.456, -501.3] {
+            for shift in [0.0, 0.25, 0.5, 0.75] {
+                let tone = f + shift * bin;
+                for (second, signal) in [
+                    (false, tones(&[(1e-4, tone, 0.3)], dt, n)),
+                    (true, tones(&[(1e-4, tone, 0.3), (1e-6, 3.0, 0.0)], dt, n)),
+                ] {
+                    let (refined, interpolated) =
+                        (dominant_frequency(&signal, dt), interpolated_frequency(&signal, dt));
+                    assert!((interpolated - refined).abs() < 1e-4 * bin, "{tone} Hz: {interpolated} vs {refined}");
+                    assert!(second || (refined - tone).abs() < 1e-5 * bin, "{tone} Hz: refined {refined}");
+                }
+            }
+        }
     }
 
     #[test]
