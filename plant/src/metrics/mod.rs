@@ -6,6 +6,8 @@ mod steady;
 mod track;
 mod whirl;
 
+use std::collections::VecDeque;
+
 use num_complex::Complex;
 use protocol::Phase;
 use serde::{Deserialize, Serialize};
@@ -222,7 +224,7 @@ pub struct Accumulator {
     peak_force: f64,
     sum_force_squared: f64,
     /// F_k of the last `sustained_periods` periods of the window, oldest first.
-    recent: std::collections::VecDeque<f64>,
+    recent: VecDeque<f64>,
     sustained_peak: f64,
     /// The whirl along the run.
     track: Track,
@@ -255,7 +257,7 @@ impl Accumulator {
             window_count: 0,
             peak_force: 0.0,
             sum_force_squared: 0.0,
-            recent: std::collections::VecDeque::with_capacity(w.sustained_periods),
+            recent: VecDeque::with_capacity(w.sustained_periods),
             sustained_peak: 0.0,
             track: Track::new(w.whirl_periods, w.whirl_noise_floor),
             shaft_peak: 0.0,
