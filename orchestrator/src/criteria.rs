@@ -168,7 +168,8 @@ mod tests {
                 s
             })
             .collect();
-        let w = MetricWindows { t_on: 0.0, t_end: 1.9999, steady_window: 2.0, ..MetricWindows::of(&Scenario::default()) };
+        let w =
+            MetricWindows { t_on: 0.0, t_end: 1.9999, steady_window: 2.0, ..MetricWindows::of(&Scenario::default()) };
         compute(&samples, &w).whirl
     }
 
