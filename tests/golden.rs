@@ -52,19 +52,19 @@ fn the_hash_is_fnv1a() {
 #[test]
 fn the_active_reference_keeps_its_bits() {
     let got = hashes("active", "active-500rpm.toml", &["--in-process"]);
-    assert_eq!(got, (0x553f_c573_af97_189b, 0x9ad4_56a5_ee41_749a), "active: (sync.log, timeseries.csv) {got:#018x?}");
+    assert_eq!(got, (0x2e19_fca5_d2b9_0160, 0x9ad4_56a5_ee41_749a), "active: (sync.log, timeseries.csv) {got:#018x?}");
 }
 
 #[test]
 fn the_full_fe_model_keeps_its_bits() {
     let got = hashes("full-fe", "active-500rpm.toml", &["--in-process", "--set", "reduction.kind=\"full\""]);
-    assert_eq!(got, (0x77a8_51eb_0cd2_ab0e, 0xd826_07c9_6a61_fd5b), "full FE: (sync.log, timeseries.csv) {got:#018x?}");
+    assert_eq!(got, (0x5a1e_8eef_f6ab_25a3, 0xd826_07c9_6a61_fd5b), "full FE: (sync.log, timeseries.csv) {got:#018x?}");
 }
 
 #[test]
 fn the_passive_reference_keeps_its_bits() {
     let got = hashes("passive", "passive-500rpm.toml", &[]);
-    assert_eq!(got, (0x3d09_43e9_28db_fccf, 0x5139_17d6_cc20_748e), "passive: (sync.log, timeseries.csv) {got:#018x?}");
+    assert_eq!(got, (0xa5c5_7199_3bd2_1e65, 0x5139_17d6_cc20_748e), "passive: (sync.log, timeseries.csv) {got:#018x?}");
 }
 
 #[test]
@@ -72,7 +72,7 @@ fn a_coast_down_keeps_its_bits() {
     let got = hashes("coast-down", "coast-down-passive.toml", &[]);
     assert_eq!(
         got,
-        (0x3e8e_ff44_9683_25f1, 0x4158_0642_5719_968e),
+        (0xef43_14f3_7f73_319b, 0x4158_0642_5719_968e),
         "coast-down: (sync.log, timeseries.csv) {got:#018x?}"
     );
 }

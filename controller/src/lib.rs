@@ -14,6 +14,7 @@ pub mod positioner;
 #[cfg(feature = "ipc")]
 pub mod process;
 pub mod ring_loop;
+pub mod synchronous;
 pub mod two_phase;
 
 pub use actuator_model::ActuatorModel;
@@ -21,4 +22,5 @@ pub use params::{ControllerParameters, ParameterError};
 pub use params_file::ControllerFile;
 pub use positioner::RingPositioner;
 pub use ring_loop::RingLoop;
+pub use synchronous::{SynchronousLaw, SynchronousState};
 pub use two_phase::{ControllerConfig, ControllerState, Phase, StepReport};

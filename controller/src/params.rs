@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::ring_loop::RingLoop;
+use crate::synchronous::SynchronousLaw;
 
 /// The two-phase controller's tuning. Symbols as in the paper (docs/model.md, glossary).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -55,6 +56,19 @@ pub struct ControllerParameters {
     /// Guidance-friction compensation along the loop's demand while the ring rests, not only
     /// along its velocity (our extension; default false).
     pub friction_at_rest: bool,
+    /// Phase 2 runs the synchronous law instead of the paper's (our extension, docs/controller.md
+    /// "Synchronous phase 2"): a ring target C e^{iφ} turning with the encoder, its amplitude C
+    /// adapted (default false).
+    pub synchronous: bool,
+    /// Its adaptation gain g [1/s] (default 10).
+    pub sync_gain: f64,
+    /// Time constant τ of its demodulating low-passes [s] (default 0.05).
+    pub sync_filter: f64,
+    /// Real part of γ, the rotor displacement at the aux disc per synchronous contact force
+    /// sought [m/N] (default 0: the aux disc held at the centre).
+    pub sync_compliance_re: f64,
+    /// Imaginary part of γ [m/N] (default 0).
+    pub sync_compliance_im: f64,
 }
 
 impl Default for ControllerParameters {
@@ -79,6 +93,11 @@ impl Default for ControllerParameters {
             contact_ramp: 0.0,
             prediction_periods: 0.0,
             friction_at_rest: false,
+            synchronous: false,
+            sync_gain: 10.0,
+            sync_filter: 0.05,
+            sync_compliance_re: 0.0,
+            sync_compliance_im: 0.0,
         }
     }
 }
@@ -117,6 +136,18 @@ impl ControllerParameters {
             friction_velocity: self.friction_velocity,
             prediction_periods: self.prediction_periods,
             friction_at_rest: self.friction_at_rest,
+        }
+    }
+
+    /// The synchronous phase 2 these parameters describe, for a ring of mass `ring_mass` [kg].
+    pub fn synchronous_law(&self, ring_mass: f64) -> SynchronousLaw {
+        SynchronousLaw {
+            gain: self.sync_gain,
+            filter: self.sync_filter,
+            compliance: (self.sync_compliance_re, self.sync_compliance_im),
+            ring_mass,
+            kp: self.position_kp,
+            kd: self.position_kd,
         }
     }
 
@@ -164,6 +195,10 @@ impl ControllerParameters {
         rule("orbit_radius", self.orbit_radius, self.orbit_radius >= 0.0, "must be ≥ 0")?;
         rule("contact_ramp", self.contact_ramp, self.contact_ramp >= 0.0, "must be ≥ 0")?;
         rule("prediction_periods", self.prediction_periods, self.prediction_periods >= 0.0, "must be ≥ 0")?;
+        rule("sync_gain", self.sync_gain, self.sync_gain > 0.0, "must be > 0")?;
+        rule("sync_filter", self.sync_filter, self.sync_filter > 0.0, "must be > 0")?;
+        rule("sync_compliance_re", self.sync_compliance_re, true, "must be finite")?;
+        rule("sync_compliance_im", self.sync_compliance_im, true, "must be finite")?;
         Ok(())
     }
 }

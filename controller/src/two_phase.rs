@@ -24,6 +24,7 @@ use protocol::{ActuatorCommand, SensorFrame};
 use crate::actuator_model::ActuatorModel;
 use crate::geometry::{limit_per_axis, norm, ring_target, Point};
 use crate::params::ControllerParameters;
+use crate::synchronous::SynchronousState;
 
 /// Everything the controller needs besides its tuning.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -54,6 +55,10 @@ pub struct ControllerState {
     pub previous_target: Option<Point>,
     /// Periods spent in phase 2 (for the force ramp).
     pub contact_periods: u64,
+    /// The previous frame's encoder angle [rad] (for the spin of the synchronous law).
+    pub previous_angle: f64,
+    /// The synchronous phase 2's state (docs/controller.md "Synchronous phase 2").
+    pub synchronous: SynchronousState,
 }
 
 /// What one step decided, for tests and records.
@@ -101,8 +106,10 @@ impl ControllerConfig {
         let ring_velocity = ((ring.0 - ring_prev.0) / dt, (ring.1 - ring_prev.1) / dt);
         let gap_rate = (relative_distance - relative_distance_prev) / dt;
         let rotor_radius = norm(rotor);
+        let omega = if state.previous.is_some() { (frame.encoder_angle - state.previous_angle) / dt } else { 0.0 };
         let mut next = *state;
         next.previous = Some((rotor, ring));
+        next.previous_angle = frame.encoder_angle;
         // Activation (latched) and phase changes.
         if next.phase == Phase::Inactive && relative_distance > p.r_limit {
             next.phase = Phase::Approach;
@@ -123,6 +130,16 @@ impl ControllerConfig {
                     approach(p, gap_rate, rotor_radius, relative_distance, next.approach_integral, dt);
                 next.approach_integral = integral;
                 (ring_target(rotor_radius, next.angle, rho, p.centre_crossing), rho)
+            }
+            Phase::Contact if p.synchronous => {
+                if state.phase != Phase::Contact {
+                    next.synchronous = SynchronousState::start(rotor, ring, frame.encoder_angle);
+                }
+                let law = p.synchronous_law(self.model.ring_mass);
+                let (synchronous, target) =
+                    law.step(&next.synchronous, rotor, ring, frame.encoder_angle, omega, dt, p.target_limit);
+                next.synchronous = synchronous;
+                (target, relative_distance)
             }
             Phase::Contact => {
                 let ramp = if p.contact_ramp > 0.0 {

@@ -238,3 +238,37 @@ fn the_actuator_force_is_the_magnet_law_at_the_coil_current_and_ring_position() 
     }
     assert_eq!(passive.actuator_force(), [0.0, 0.0]);
 }
+
+/// A passive ring on a 1e4 N/m mount without damping, with 2 N of guidance friction
+/// (`ring.guidance_friction`), let go 0.5 mm off its centre on x: a Coulomb oscillator loses
+/// 2F/k = 0.4 mm a half cycle, so it swings to −0.1 mm in π√(m/k) = 22.2 ms and sticks there,
+/// k·0.1 mm = 1 N being less than the friction; without friction it swings back to +0.5 mm.
+#[test]
+fn a_passive_ring_on_guidance_friction_sticks_where_the_coulomb_oscillator_does() {
+    for (friction, expected) in [(2.0, -1e-4), (0.0, 5e-4)] {
+        let s = scenario(&[
+            "ring.clearance=0.015",
+            "unbalance.force=0.0",
+            "ring.mount_stiffness=1e4",
+            "ring.mount_damping=0.0",
+            &format!("ring.guidance_friction={friction}"),
+        ]);
+        let mut rig = Rig::from_scenario(&s).unwrap();
+        let (x, _) = rig.ring_dofs();
+        let mut q = rig.integrator().q().to_vec();
+        let u = vec![0.0; q.len()];
+        q[x] = 5e-4;
+        rig.set_state(0.0, &q, &u);
+        let half_period = std::f64::consts::PI * (s.ring.mass / 1e4).sqrt();
+        let steps = (2.0 * half_period / s.timing.dt_plant).round() as usize;
+        let mut lowest = f64::INFINITY;
+        for _ in 0..steps {
+            rig.step().unwrap();
+            lowest = lowest.min(rig.integrator().q()[x]);
+        }
+        let end = rig.integrator().q()[x];
+        assert!((end - expected).abs() < 2e-6, "friction {friction} N: ends at {end} m");
+        let swing = if friction > 0.0 { expected } else { -expected };
+        assert!((lowest - swing).abs() < 2e-6, "friction {friction} N: swung to {lowest} m");
+    }
+}

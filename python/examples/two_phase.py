@@ -202,6 +202,11 @@ DEFAULTS = {
     "contact_ramp": 0.0,  # phase 2 force built up over this time [s]
     "prediction_periods": 0.0,  # delay compensation [-] (0: the paper; the reference has 1.5)
     "friction_at_rest": False,  # friction compensation along the demand at rest
+    "synchronous": False,  # phase 2: the synchronous law instead of the paper's
+    "sync_gain": 10.0,  # its adaptation gain g [1/s]
+    "sync_filter": 0.05,  # its demodulation time constant τ [s]
+    "sync_compliance_re": 0.0,  # γ sought, real part [m/N]
+    "sync_compliance_im": 0.0,  # γ sought, imaginary part [m/N]
 }
 
 #: ControllerParameters::validate: (key, rule, test), in its order (tests/test_params.py probes
@@ -224,6 +229,10 @@ RULES = [
     ("orbit_radius", "must be ≥ 0", lambda v: v >= 0.0),
     ("contact_ramp", "must be ≥ 0", lambda v: v >= 0.0),
     ("prediction_periods", "must be ≥ 0", lambda v: v >= 0.0),
+    ("sync_gain", "must be > 0", lambda v: v > 0.0),
+    ("sync_filter", "must be > 0", lambda v: v > 0.0),
+    ("sync_compliance_re", "must be finite", lambda v: True),
+    ("sync_compliance_im", "must be finite", lambda v: True),
 ]
 
 
@@ -271,6 +280,56 @@ def model_from(table) -> ActuatorModel:
         raise ParamsError(f"config.model: {e}") from None
 
 
+# --- synchronous.rs: the synchronous phase 2 --------------------------------------------------
+
+
+def mul(a: tuple[float, float], b: tuple[float, float]) -> tuple[float, float]:
+    """The complex product of two points."""
+    return (a[0] * b[0] - a[1] * b[1], a[0] * b[1] + a[1] * b[0])
+
+
+def turned_back(z: tuple[float, float], angle: float) -> tuple[float, float]:
+    """z e^{−iφ}: a point in the frame turning with the encoder."""
+    s, c = math.sin(angle), math.cos(angle)
+    return mul(z, (c, -s))
+
+
+class Synchronous:
+    """The synchronous phase 2 (docs/controller.md "Synchronous phase 2"): the ring target
+    C e^{iφ}, C adapted until the filtered rotor displacement Z_R is γ times the estimated
+    synchronous force on the ring F̂ (``SynchronousLaw``)."""
+
+    def __init__(self, p: dict, ring_mass: float, rotor, ring, angle: float):
+        self.gain, self.filter = p["sync_gain"], p["sync_filter"]
+        self.compliance = (p["sync_compliance_re"], p["sync_compliance_im"])
+        self.ring_mass, self.kp, self.kd = ring_mass, p["position_kp"], p["position_kd"]
+        ring = turned_back(ring, angle)
+        self.amplitude, self.rotor, self.ring = ring, turned_back(rotor, angle), ring
+
+    def force(self, omega: float) -> tuple[float, float]:
+        """F̂ = (m(k_p − Ω²) + iΩ m k_d) Z_X − m(k_p + iΩ k_d) C [N]."""
+        m = self.ring_mass
+        a = mul((m * (self.kp - omega * omega), omega * m * self.kd), self.ring)
+        b = mul((m * self.kp, omega * m * self.kd), self.amplitude)
+        return (a[0] - b[0], a[1] - b[1])
+
+    def step(self, rotor, ring, angle: float, omega: float, dt: float, limit: float) -> tuple[float, float]:
+        """One period: filters and C advanced (|C| held to ``limit``); the target C e^{iφ}."""
+        blend = dt / self.filter
+        new_rotor, new_ring = turned_back(rotor, angle), turned_back(ring, angle)
+        self.rotor = (self.rotor[0] + blend * (new_rotor[0] - self.rotor[0]),
+                      self.rotor[1] + blend * (new_rotor[1] - self.rotor[1]))
+        self.ring = (self.ring[0] + blend * (new_ring[0] - self.ring[0]),
+                     self.ring[1] + blend * (new_ring[1] - self.ring[1]))
+        sought = mul(self.compliance, self.force(omega))
+        error = (self.rotor[0] - sought[0], self.rotor[1] - sought[1])
+        amplitude = (self.amplitude[0] - self.gain * dt * error[0], self.amplitude[1] - self.gain * dt * error[1])
+        size = norm(amplitude)
+        scale = limit / size if size > limit else 1.0
+        self.amplitude = (scale * amplitude[0], scale * amplitude[1])
+        return mul(self.amplitude, (math.cos(angle), math.sin(angle)))
+
+
 # --- two_phase.rs: the two-phase law as a step function ---------------------------------------
 
 
@@ -303,6 +362,8 @@ class TwoPhase(Controller):
         self.angle = 0.0  # last valid target angle φ_r [rad]
         self.previous_target = None  # the previous ring target, None after a phase change
         self.contact_periods = 0  # periods in phase 2 (for the force ramp)
+        self.previous_angle = 0.0  # the previous frame's encoder angle [rad]
+        self.synchronous = None  # the synchronous phase 2's state
 
     def step(self, frame):
         p, dt = self.p, self.dt
@@ -315,8 +376,10 @@ class TwoPhase(Controller):
         ring_velocity = ((ring[0] - ring_prev[0]) / dt, (ring[1] - ring_prev[1]) / dt)
         gap_rate = (relative_distance - relative_distance_prev) / dt
         rotor_radius = norm(rotor)
+        omega = (frame.encoder_angle - self.previous_angle) / dt if self.previous is not None else 0.0
         old_phase, old_target = self.phase, self.previous_target
         self.previous = (rotor, ring)
+        self.previous_angle = frame.encoder_angle
         # Activation (latched) and phase changes.
         if self.phase == Phase.INACTIVE and relative_distance > p["r_limit"]:
             self.phase = Phase.APPROACH
@@ -334,6 +397,10 @@ class TwoPhase(Controller):
                 p, gap_rate, rotor_radius, relative_distance, self.approach_integral, dt
             )
             target = ring_target(rotor_radius, self.angle, rho, p["centre_crossing"])
+        elif p["synchronous"]:
+            if old_phase != Phase.CONTACT:
+                self.synchronous = Synchronous(p, self.model.ring_mass, rotor, ring, frame.encoder_angle)
+            target = self.synchronous.step(rotor, ring, frame.encoder_angle, omega, dt, p["target_limit"])
         else:
             if p["contact_ramp"] > 0.0:
                 ramp = fmin(float(self.contact_periods) * dt / p["contact_ramp"], 1.0)

@@ -32,6 +32,8 @@ PD_RING_POSITIONER = EXAMPLES / "pd_ring_positioner.py"
 ACTIVE = REPO / "scenarios" / "active-500rpm.toml"
 #: The active scenario with every extension of the law switched on (docs/controller.md "Extended").
 EXTENDED = REPO / "scenarios" / "active-extended-500rpm.toml"
+#: The synchronous phase 2 (docs/controller.md "Synchronous phase 2").
+SYNCHRONOUS = REPO / "scenarios" / "active-synchronous-500rpm.toml"
 BIN_DIR = Path(os.environ.get("RUBSIM_BIN_DIR", REPO / "target" / "debug"))
 
 #: The shortened active reference run of tests/cosim.rs: onset at 0.05 s, 6000 periods.

@@ -21,6 +21,7 @@ from conftest import (
     PD_RING_POSITIONER,
     SHORT,
     SHORT_PERIODS,
+    SYNCHRONOUS,
     TWO_PHASE,
     binary,
     faulty_controller,
@@ -152,6 +153,32 @@ def test_the_python_controller_reproduces_the_rust_one_on_the_extended_scenario(
             assert "first divergence at k = " in o.stderr, f"{key}: {o.stderr}"
             changed.add(key)
     assert changed == at_work
+
+
+def test_the_python_controller_reproduces_the_rust_one_on_the_synchronous_scenario(tmp_path):
+    """The synchronous phase 2: the Rust and the Python controller give the same sync.log and
+    timeseries.csv bit for bit on the synchronous scenario, shortened as the reference, which
+    reaches phase 2 and there pushes the rotor across the centre."""
+    rust, python = tmp_path / "rust", tmp_path / "python"
+    for out, controller in ((rust, None), (python, TWO_PHASE)):
+        o = run_active(out, controller=controller, scenario=SYNCHRONOUS)
+        assert o.returncode == 0, o.stderr
+        assert summary(out)["status"] == "ok"
+    assert metric_differences(summary(rust), summary(python)) == []
+    assert same_files(rust, python) == []
+    with open(python / "timeseries.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    contact = [row for row in rows if row["phase"] == "2"]
+    assert len(contact) > 1000, "phase 2 is reached"
+    # Over the last 0.1 s the ring stands against the unbalance, whose direction the encoder
+    # gives (phase 0), and holds the aux disc beyond the centre: no passive mount can.
+    def along_unbalance(row, x, y):
+        phi = float(row["encoder_angle_rad"])
+        return float(row[x]) * math.cos(phi) + float(row[y]) * math.sin(phi)
+
+    last = rows[-1000:]
+    assert sum(along_unbalance(r, "ring_x_m", "ring_y_m") for r in last) < 0.0, "the ring crosses the centre"
+    assert sum(along_unbalance(r, "rotor_x_m", "rotor_y_m") for r in last) < 0.0, "the rotor is pushed past it"
 
 
 def test_replay_of_the_rust_log_against_the_python_controller_agrees(rust_run):

@@ -89,8 +89,9 @@ def test_the_python_defaults_are_the_rust_ones(tmp_path, scenario):
 def test_the_python_rules_are_the_rust_ones(scenario):
     """For every key of ``DEFAULTS`` and every probe value, `rubsim check --set` (exit code 2,
     the key named) and ``parameters`` (ParamsError) refuse the same values with the same rule;
-    the keys Rust refuses -1 for are exactly those with a rule in ``RULES``, each rule refuses the
-    value at its bound (0 for > 0, -1 for ≥ 0), and an unknown key is refused by both."""
+    the keys Rust refuses -1 for are exactly those with a sign rule in ``RULES``, each rule refuses
+    the value at its bound (0 for > 0, -1 for ≥ 0, nan for a finite-only rule on a signed
+    parameter), and an unknown key is refused by both."""
     module = two_phase()
     rust, python = {}, {}
     for key in module.DEFAULTS:
@@ -100,10 +101,11 @@ def test_the_python_rules_are_the_rust_ones(scenario):
     assert {k: f"Rust {rust[k]!r}, Python {python[k]!r}" for k in rust if rust[k] != python[k]} == {}
     ruled = {key for key, _, _ in module.RULES}
     assert len(ruled) == len(module.RULES) and ruled <= set(module.DEFAULTS)
-    assert {key for key in module.DEFAULTS if rust[key, "-1.0"] not in (None, "wrong type")} == ruled
+    signed = {key for key, rule, _ in module.RULES if rule == "must be finite"}
+    assert {key for key in module.DEFAULTS if rust[key, "-1.0"] not in (None, "wrong type")} == ruled - signed
     for key, rule, ok in module.RULES:
-        bound = {"must be > 0": "0.0", "must be ≥ 0": "-1.0"}[rule]
-        assert not ok(float(bound)) and ok(1.0), key
+        bound = {"must be > 0": "0.0", "must be ≥ 0": "-1.0", "must be finite": "nan"}[rule]
+        assert not (ok(float(bound)) and math.isfinite(float(bound))) and ok(1.0), key
         assert rust[key, bound] == python[key, bound] == rule, key
     code, error = check(scenario, "f_prem=10.0")
     assert code == 2 and "`controller.f_prem`: unknown field" in error, error
@@ -116,12 +118,14 @@ def test_several_broken_rules_are_reported_in_the_rust_order(scenario):
     same next one, and so on: ``RULES`` is in the order of ControllerParameters::validate."""
     module = two_phase()
     broken = [key for key, _, _ in module.RULES]
+    # A rule on the sign is broken by -1, a finite-only one by nan.
+    bad = {key: ("nan", math.nan) if rule == "must be finite" else ("-1.0", -1.0) for key, rule, _ in module.RULES}
     while broken:
-        code, error = check(scenario, *(f"{key}=-1.0" for key in broken))
+        code, error = check(scenario, *(f"{key}={bad[key][0]}" for key in broken))
         assert code == 2, broken
         first = re.search(r"`controller\.(\w+)`", error).group(1)
         with pytest.raises(module.ParamsError) as e:
-            module.parameters(types.SimpleNamespace(**{key: -1.0 for key in broken}))
+            module.parameters(types.SimpleNamespace(**{key: bad[key][1] for key in broken}))
         assert re.match(r"`controller\.(\w+)`", str(e.value)).group(1) == first == broken[0], error
         broken.remove(first)
     assert check(scenario) == (0, "")

@@ -120,16 +120,23 @@ pub struct PeriodResult {
     pub contact_steps: usize,
 }
 
+/// The ring guidance's Coulomb friction per axis (x, y) as links.
+fn guidance_friction_links(force_limit: f64, ring: (usize, usize)) -> Vec<Box<dyn Link>> {
+    [("x", ring.0), ("y", ring.1)]
+        .into_iter()
+        .map(|(axis, dof)| -> Box<dyn Link> {
+            Box::new(LinearFriction {
+                name: format!("guidance-{axis}"),
+                row: SparseRow::new(&[(dof, 1.0)]),
+                force_limit,
+            })
+        })
+        .collect()
+}
+
 /// The active ring's guidance friction (x, y) and end stops (±x, ±y) as links.
 fn ring_guidance_links(a: &ActuatedRing, ring: (usize, usize)) -> Vec<Box<dyn Link>> {
-    let mut links: Vec<Box<dyn Link>> = Vec::new();
-    for (axis, dof) in [("x", ring.0), ("y", ring.1)] {
-        links.push(Box::new(LinearFriction {
-            name: format!("guidance-{axis}"),
-            row: SparseRow::new(&[(dof, 1.0)]),
-            force_limit: a.guidance_friction,
-        }));
-    }
+    let mut links = guidance_friction_links(a.guidance_friction, ring);
     for (axis, dof) in [("x", ring.0), ("y", ring.1)] {
         for (side, sign) in [("+", -1.0), ("-", 1.0)] {
             // g = stroke ∓ x ≥ 0.
@@ -164,7 +171,7 @@ fn reduced_rotor(p: &RigParameters) -> Result<(RotorModel, Disc, ReducedRotor), 
 /// damping.
 fn linear_system(p: &RigParameters, reduced: &ReducedRotor) -> LinearSystem {
     let (ring_stiffness, ring_damping) = match p.mount {
-        RingMount::Passive { stiffness, damping } => (stiffness, damping),
+        RingMount::Passive { stiffness, damping, .. } => (stiffness, damping),
         RingMount::Actuated(a) => (a.return_stiffness, 0.0),
     };
     let eye = DMatrix::identity(2, 2);
@@ -255,7 +262,12 @@ impl Rig {
         };
         let mut links: Vec<Box<dyn Link>> = vec![Box::new(contact)];
         let actuator = match p.mount {
-            RingMount::Passive { .. } => None,
+            RingMount::Passive { guidance_friction, .. } => {
+                if guidance_friction > 0.0 {
+                    links.extend(guidance_friction_links(guidance_friction, ring_dofs));
+                }
+                None
+            }
             RingMount::Actuated(a) => {
                 links.extend(ring_guidance_links(&a, ring_dofs));
                 Some(a.magnets)

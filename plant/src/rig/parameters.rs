@@ -38,6 +38,8 @@ pub enum RingMount {
         stiffness: f64,
         /// c_fix [N s/m].
         damping: f64,
+        /// Coulomb friction of its guidance per axis [N] (0: none).
+        guidance_friction: f64,
     },
     /// The two actuators at 90°, under a controller.
     Actuated(ActuatedRing),
@@ -82,7 +84,11 @@ impl RigParameters {
     /// The parameters a validated scenario describes.
     pub fn of(s: &Scenario) -> Self {
         let mount = match s.mode {
-            Mode::Passive => RingMount::Passive { stiffness: s.ring.mount_stiffness, damping: s.ring.mount_damping },
+            Mode::Passive => RingMount::Passive {
+                stiffness: s.ring.mount_stiffness,
+                damping: s.ring.mount_damping,
+                guidance_friction: s.ring.guidance_friction,
+            },
             Mode::Active => RingMount::Actuated(ActuatedRing {
                 magnets: actuator_parameters(&s.actuator),
                 return_stiffness: s.actuator.return_stiffness,

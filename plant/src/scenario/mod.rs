@@ -246,6 +246,9 @@ pub struct Ring {
     pub mount_stiffness: f64,
     /// Passive mount damping c_fix per axis [N s/m] (default 200).
     pub mount_damping: f64,
+    /// Coulomb friction of a passive ring's guidance per axis [N] (default 0: an idealised mount;
+    /// the active ring's is `actuator.guidance_friction`).
+    pub guidance_friction: f64,
 }
 
 /// Rotor–ring contact.
@@ -454,7 +457,14 @@ impl Default for Unbalance {
 
 impl Default for Ring {
     fn default() -> Self {
-        Self { disc: "aux".into(), clearance: 3e-4, mass: 0.5, mount_stiffness: 1e7, mount_damping: 200.0 }
+        Self {
+            disc: "aux".into(),
+            clearance: 3e-4,
+            mass: 0.5,
+            mount_stiffness: 1e7,
+            mount_damping: 200.0,
+            guidance_friction: 0.0,
+        }
     }
 }
 

@@ -191,6 +191,7 @@ impl Scenario {
         positive("ring.mass", r.mass)?;
         non_negative("ring.mount_stiffness", r.mount_stiffness)?;
         non_negative("ring.mount_damping", r.mount_damping)?;
+        non_negative("ring.guidance_friction", r.guidance_friction)?;
         non_negative("contact.mu", self.contact.mu)?;
         if self.contact.mu > MAX_MU {
             return Err(invalid("contact.mu", self.contact.mu, &format!("must satisfy 0 ≤ μ ≤ {MAX_MU}")));
