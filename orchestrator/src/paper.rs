@@ -117,7 +117,14 @@ pub fn paper(
     let mounts = (0..search.spec.bases.len()).find(|&b| b != stiff).context("the map study has no soft-mount base")?;
     println!("searching {} soft mounts …", search.points.iter().filter(|p| p.base == mounts).count());
     let search_dir = out.join("soft-mount");
-    let options = study::Options { jobs, shard: None, force: false, reporting: Reporting::detect(false), cosim: false };
+    let options = study::Options {
+        jobs,
+        shard: None,
+        force: false,
+        reporting: Reporting::detect(false),
+        cosim: false,
+        keep: study::Keep::All,
+    };
     let (results, table) = study::execute(search, &search_dir, &options)?;
     study::print_best(&table, 5, None)?;
     let best =

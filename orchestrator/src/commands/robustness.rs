@@ -46,8 +46,14 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let jobs = super::jobs(args.map.jobs)?;
     println!("running {} points of `{}` on {jobs} jobs …", plan.points.len(), plan.spec.study.name);
     signals::watch_stop();
-    let options =
-        study::Options { jobs, shard: None, force: args.force, reporting: Reporting::detect(false), cosim: false };
+    let options = study::Options {
+        jobs,
+        shard: None,
+        force: args.force,
+        reporting: Reporting::detect(false),
+        cosim: false,
+        keep: study::Keep::All,
+    };
     let (results, table) = study::execute(&plan, &args.out, &options)?;
     study::write_figures(&table, &args.out)?;
     let report = MapReport::build(&table, &results.records, &map.modes)?;

@@ -30,6 +30,10 @@ pub struct Args {
     /// No progress on standard error.
     #[arg(long)]
     quiet: bool,
+    /// What a finished point keeps: `all` its files, `summary` only summary.json and
+    /// scenario.toml (an 8 s point's time series and sync log take 20–26 MB).
+    #[arg(long, value_enum, default_value_t = study::Keep::All)]
+    keep: study::Keep,
     /// Replace another study (or shard) in the output directory.
     #[arg(long)]
     force: bool,
@@ -110,8 +114,23 @@ pub fn run(args: Args) -> Result<(), Failure> {
         None => Shard::from_env(|k| std::env::var(k).ok(), args.shards).map_err(Failure::Input)?,
     };
     let plan = Plan::load(&target)?;
+    if let (Some(_), Some(s)) = (plan.spec.optimise, shard) {
+        return Err(Failure::Input(format!(
+            "--shard {s}: an [optimise] study runs its generations one after the other in one job; give it the \
+             cores with --jobs"
+        )));
+    }
     let reporting = Reporting::detect(args.quiet);
-    if reporting != Reporting::Quiet {
+    if let (Some(o), true) = (plan.spec.optimise, reporting != Reporting::Quiet) {
+        eprintln!(
+            "study {}: CMA-ES over {} parameters, {} generations, {} baseline points on {jobs} jobs, {}",
+            plan.spec.study.name,
+            plan.spec.optimised().len(),
+            o.generations,
+            plan.points.len(),
+            if args.cosim { "two processes each" } else { "in process" }
+        );
+    } else if reporting != Reporting::Quiet {
         let owned = shard.map_or(plan.points.len(), |s| (0..plan.points.len()).filter(|&p| s.owns(p)).count());
         let slice = shard.map_or(String::new(), |s| format!(", shard {s}: {owned} points"));
         eprintln!(
@@ -122,8 +141,24 @@ pub fn run(args: Args) -> Result<(), Failure> {
         );
     }
     signals::watch_stop();
-    let options = study::Options { jobs, shard, force: args.force, reporting, cosim: args.cosim };
-    let (results, table) = study::execute(&plan, &out, &options)?;
+    let options = study::Options { jobs, shard, force: args.force, reporting, cosim: args.cosim, keep: args.keep };
+    let (results, table) = if plan.spec.optimise.is_some() {
+        let (results, table, history) = study::optimise(&plan, &out, &options)?;
+        if let Some(last) = history.last() {
+            println!(
+                "study {}: generation {}: best design {} passes {}, first objective {}; -> {}",
+                results.name,
+                last.generation + 1,
+                last.best_design,
+                last.best_passed,
+                last.best_objective.map_or("-".into(), |x| format!("{x:.5e}")),
+                out.join("convergence.csv").display()
+            );
+        }
+        (results, table)
+    } else {
+        study::execute(&plan, &out, &options)?
+    };
     write_figures(&table, &out)?;
     let failed = results.records.iter().filter(|r| r.status == study::Status::Failed).count();
     if let Some(t) = results.timing {

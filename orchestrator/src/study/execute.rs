@@ -41,15 +41,29 @@ pub struct Options {
     /// Each active point as two processes (plant and controller over iceoryx2), waiting in
     /// hybrid mode when every process has a core, else blocking; otherwise in this process.
     pub cosim: bool,
+    /// What a finished point's directory keeps.
+    pub keep: Keep,
+}
+
+/// What a finished point's directory keeps (`--keep`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Keep {
+    /// Every file of the run: `timeseries.csv`, `sync.log`, `summary.json`, `scenario.toml`.
+    #[default]
+    All,
+    /// `summary.json` and `scenario.toml`: the time series and the sync log (20–26 MB of an 8 s
+    /// run) are removed once the point is recorded complete; a failed point keeps them.
+    Summary,
 }
 
 /// One run of a point: scenario, its controller (none for a passive ring), the scenario file and
 /// the run directory; the metrics or why it failed ([`Interrupted`] when a signal stopped it).
-type Runner<'a> = dyn Fn(&Scenario, Option<ControllerConfig>, &Path, &Path) -> anyhow::Result<RunMetrics> + Sync + 'a;
+pub(super) type Runner<'a> =
+    dyn Fn(&Scenario, Option<ControllerConfig>, &Path, &Path) -> anyhow::Result<RunMetrics> + Sync + 'a;
 
 /// Runs every point of a study this process runs: in process with one set of rotor-block
 /// decompositions for all, or (`cosim`) an active one as two processes.
-fn run_points<R>(options: &Options, with: impl FnOnce(&Runner) -> R) -> R {
+pub(super) fn run_points<R>(options: &Options, with: impl FnOnce(&Runner) -> R) -> R {
     let cores = parallel::default_jobs();
     // Spinning waiters need a core each; with more processes than cores they block instead.
     let wait = if 2 * options.jobs <= cores { WaitMode::Hybrid } else { WaitMode::Block };
@@ -66,7 +80,7 @@ fn run_points<R>(options: &Options, with: impl FnOnce(&Runner) -> R) -> R {
 
 /// `plan.json`: which study (and shard) a directory holds, written before the first run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-struct Identity {
+pub(super) struct Identity {
     name: String,
     fingerprint: String,
     shard: Option<Shard>,
@@ -92,7 +106,7 @@ fn remove(path: &Path) -> Result<(), StudyError> {
 
 /// Makes `out` this study's: new, the same study resumed, or (with `force`) emptied and begun
 /// afresh.
-fn claim(out: &Path, identity: &Identity, force: bool) -> Result<(), StudyError> {
+pub(super) fn claim(out: &Path, identity: &Identity, force: bool) -> Result<(), StudyError> {
     let plan = out.join("plan.json");
     let earlier: Option<Identity> = std::fs::read_to_string(&plan).ok().and_then(|t| serde_json::from_str(&t).ok());
     let entries = crate::rundir::entries(out).map_err(io(out))?;
@@ -137,6 +151,7 @@ fn run_point(
     relative: PathBuf,
     runner: &Runner,
     stop: &AtomicBool,
+    keep: Keep,
 ) -> Result<Outcome, StudyError> {
     let point = &plan.points[p];
     let file = &plan.scenarios[point.base];
@@ -168,6 +183,15 @@ fn run_point(
         dir: relative,
         metrics,
     };
+    // A failed run keeps everything it recorded, to be looked at.
+    if keep == Keep::Summary && record.status == Status::Complete {
+        for name in ["timeseries.csv", "sync.log"] {
+            let path = dir.join(name);
+            if path.exists() {
+                remove(&path)?;
+            }
+        }
+    }
     let path = dir.join("outcome.json");
     plant::files::write_json(&path, &record).map_err(io(&path))?;
     Ok(record)
@@ -179,6 +203,13 @@ pub fn execute(plan: &Plan, out: &Path, options: &Options) -> Result<(StudyResul
     run_points(options, |runner| execute_with(plan, out, options, runner))
 }
 
+impl Identity {
+    /// The identity of `plan` run as `options` say.
+    pub(super) fn of(plan: &Plan, options: &Options) -> Self {
+        Identity { name: plan.spec.study.name.clone(), fingerprint: plan.fingerprint.clone(), shard: options.shard }
+    }
+}
+
 /// [`execute`] with each point run by `runner`.
 fn execute_with(
     plan: &Plan,
@@ -187,9 +218,22 @@ fn execute_with(
     runner: &Runner,
 ) -> Result<(StudyResults, Table), StudyError> {
     let _lock = crate::rundir::lock(out)?;
-    let identity =
-        Identity { name: plan.spec.study.name.clone(), fingerprint: plan.fingerprint.clone(), shard: options.shard };
-    claim(out, &identity, options.force)?;
+    claim(out, &Identity::of(plan, options), options.force)?;
+    run_plan(plan, out, options, runner, 0, &plan.spec.study.name)
+}
+
+/// Runs the points of `plan` not finished before into `out` (claimed and locked by the caller)
+/// and writes `study.csv` and `study.json`. Points before `earlier` belong to an earlier batch
+/// of the same run (an optimiser's generations): their records are read, not reported as kept;
+/// `name` labels the progress.
+pub(super) fn run_plan(
+    plan: &Plan,
+    out: &Path,
+    options: &Options,
+    runner: &Runner,
+    earlier: usize,
+    name: &str,
+) -> Result<(StudyResults, Table), StudyError> {
     let copy = out.join("study.toml");
     plant::files::write_file(&copy, plan.text.as_bytes()).map_err(io(&copy))?;
     let started = Instant::now();
@@ -207,9 +251,9 @@ fn execute_with(
     let mut records: Vec<Option<Outcome>> =
         owned.iter().map(|&p| finished(&out.join(relative(p)), &describe_point(p))).collect();
     let todo: Vec<usize> = owned.iter().zip(&records).filter(|(_, r)| r.is_none()).map(|(&p, _)| p).collect();
-    let kept = owned.len() - todo.len();
+    let kept = owned.iter().filter(|&&p| p >= earlier).count() - todo.len();
     let cut_off = todo.iter().filter(|&&p| out.join(relative(p)).exists()).count();
-    let progress = Progress::new(options.reporting, &plan.spec.study.name, todo.len(), kept, cut_off);
+    let progress = Progress::new(options.reporting, name, todo.len(), kept, cut_off);
     // Set by the first point a signal interrupted; STOP by the signal itself.
     let stop = AtomicBool::new(false);
     let results = parallel::map(options.jobs, &todo, |&p| -> Result<Outcome, StudyError> {
@@ -221,7 +265,7 @@ fn execute_with(
         std::fs::create_dir_all(&dir).map_err(io(&dir))?;
         let path = dir.join("point.json");
         plant::files::write_json(&path, &describe_point(p)).map_err(io(&path))?;
-        let record = run_point(plan, p, &dir, relative(p), runner, &stop);
+        let record = run_point(plan, p, &dir, relative(p), runner, &stop, options.keep);
         progress.tick(record.as_ref().map_or(true, |r| r.status == Status::Failed), || {
             format!(
                 "point {p} ({}{})",
@@ -250,6 +294,7 @@ fn execute_with(
         shard: options.shard,
         timing: Some(timing),
         records,
+        drawn: plan.spec.drawn.clone(),
     };
     let table = write_results(out, &results)?;
     Ok((results, table))

@@ -94,7 +94,17 @@ fn check_criteria(spec: &Spec, metrics: &[String]) -> Result<(), StudyError> {
         if spec.criteria[..i].iter().any(|o| o.name == c.name) {
             return Err(StudyError::invalid(key("name"), format!("{:?}", c.name), "criterion names are unique"));
         }
-        let needs_metric = c.kind != Kind::Paper;
+        if let Some(list) = &c.metrics {
+            let bad = list.iter().find(|m| !metrics.contains(m));
+            if c.kind != Kind::Reduction || c.metric.is_some() || list.is_empty() || bad.is_some() {
+                return Err(StudyError::invalid(
+                    key("metrics"),
+                    format!("{list:?}"),
+                    "a reduction's summary metrics, instead of its `metric`, at least one, each a metric docs/studies.md lists",
+                ));
+            }
+        }
+        let needs_metric = c.kind != Kind::Paper && c.metrics.is_none();
         match (&c.metric, needs_metric) {
             (Some(m), true) if !metrics.contains(m) => {
                 return Err(StudyError::invalid(
@@ -260,8 +270,12 @@ pub(super) fn judge(
                 out.push((c.name.clone(), pass.map_or(Cell::Empty, Cell::Bool)));
             }
             Kind::Reduction => {
-                let key = c.metric.as_deref().unwrap_or_default();
-                let r = baseline.and_then(|b| Some(1.0 - metric(record, key)? / metric(b, key)?));
+                let one = c.metric.iter().cloned().collect::<Vec<String>>();
+                let keys = c.metrics.as_ref().unwrap_or(&one);
+                let reduction = |b: &Outcome, key: &str| Some(1.0 - metric(record, key)? / metric(b, key)?);
+                let r = baseline.and_then(|b| {
+                    keys.iter().map(|k| reduction(b, k)).try_fold(f64::INFINITY, |low, r| Some(low.min(r?)))
+                });
                 let pass = r.map(|r| r >= c.at_least.unwrap_or(0.0));
                 out.push((c.name.clone(), pass.map_or(Cell::Empty, Cell::Bool)));
                 out.push((format!("{}.reduction", c.name), r.map_or(Cell::Empty, Cell::Number)));

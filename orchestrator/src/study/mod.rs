@@ -3,10 +3,12 @@
 //! run, run in a bounded pool (or one shard of it), kept in its own run directory, and gathered
 //! into one table, the designs ranked and their Pareto front.
 
+mod cma;
 mod error;
 pub mod execute;
 mod figures;
 mod judge;
+pub mod optimise;
 mod outcome;
 mod plan;
 mod points;
@@ -18,8 +20,9 @@ pub mod spec;
 mod table;
 
 pub use error::StudyError;
-pub use execute::{execute, write_results, Options};
+pub use execute::{execute, write_results, Keep, Options};
 pub use figures::write_figures;
+pub use optimise::{optimise, Generation};
 pub use outcome::{Cell, Outcome, Status};
 pub use plan::{describe, Plan};
 pub use points::{expand, literal, Point};
@@ -27,5 +30,7 @@ pub use progress::Reporting;
 pub use report::print_best;
 pub use results::{merge, StudyResults, Timing};
 pub use shard::Shard;
-pub use spec::{Aggregate, Base, Criterion, Figures, Goal, Heatmap, Kind, Objective, Spacing, Spec, Vary};
+pub use spec::{
+    Aggregate, Base, Criterion, Figures, Goal, Heatmap, Kind, Objective, Optimise, Optimiser, Spacing, Spec, Vary,
+};
 pub use table::{Design, Table};

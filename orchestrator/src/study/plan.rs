@@ -52,6 +52,20 @@ impl Plan {
         Self::new(spec, text, dir)
     }
 
+    /// The plan with the optimiser's rows `drawn` (docs/studies.md "[optimise]"): the points
+    /// of a new generation append to the plan's, whose loaded scenarios are kept.
+    pub fn with_drawn(&self, drawn: Vec<Vec<f64>>) -> Result<Self, StudyError> {
+        let mut spec = self.spec.clone();
+        spec.drawn = drawn;
+        let points = expand(&spec)?;
+        debug_assert!(self.points.iter().zip(&points).all(|(a, b)| a == b), "a generation appends its points");
+        let mut loaded = self.loaded.clone();
+        for p in &points[self.points.len()..] {
+            loaded.push(load_point(&spec, &self.scenarios, p)?);
+        }
+        Ok(Self { spec, points, loaded, ..self.clone() })
+    }
+
     /// Checks `spec` (its `text`, base scenarios relative to `dir`) and loads every point.
     fn new(spec: Spec, text: String, dir: &Path) -> Result<Self, StudyError> {
         let points = expand(&spec)?;
@@ -73,17 +87,18 @@ impl Plan {
             hasher.update(&std::fs::read(&file).map_err(unreadable)?);
             scenarios.push(file);
         }
-        let mut loaded = Vec::with_capacity(points.len());
-        for p in &points {
-            let s = crate::setup::load(&scenarios[p.base], &p.overrides).map_err(|e| StudyError::Point {
-                index: p.index,
-                base: spec.bases[p.base].label.clone(),
-                values: describe(&spec, p),
-                message: e.to_string(),
-            })?;
-            loaded.push(s);
-        }
+        let loaded = points.iter().map(|p| load_point(&spec, &scenarios, p)).collect::<Result<Vec<_>, _>>()?;
         let fingerprint = format!("{:08x}", hasher.finalize());
         Ok(Self { spec, text, scenarios, points, loaded, fingerprint })
     }
+}
+
+/// A point's scenario, loaded and checked with its overrides.
+fn load_point(spec: &Spec, scenarios: &[PathBuf], p: &Point) -> Result<Scenario, StudyError> {
+    crate::setup::load(&scenarios[p.base], &p.overrides).map_err(|e| StudyError::Point {
+        index: p.index,
+        base: spec.bases[p.base].label.clone(),
+        values: describe(spec, p),
+        message: e.to_string(),
+    })
 }

@@ -22,7 +22,8 @@ pub struct Point {
 
 /// The generator of the Latin-hypercube sample: SplitMix64 (Steele, Lea and Flood 2014), written
 /// out so that a seed gives the same sample with any version of any crate.
-struct SplitMix64(u64);
+#[derive(Debug, Clone)]
+pub(super) struct SplitMix64(pub(super) u64);
 
 impl SplitMix64 {
     fn next(&mut self) -> u64 {
@@ -34,7 +35,7 @@ impl SplitMix64 {
     }
 
     /// Uniform on [0, 1), 53 bits.
-    fn uniform(&mut self) -> f64 {
+    pub(super) fn uniform(&mut self) -> f64 {
         (self.next() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 
@@ -45,7 +46,7 @@ impl SplitMix64 {
 }
 
 /// The value at fraction `f` ∈ [0, 1] of `[low, high]`.
-fn at(range: [f64; 2], spacing: Spacing, f: f64) -> f64 {
+pub(super) fn at(range: [f64; 2], spacing: Spacing, f: f64) -> f64 {
     let [low, high] = range;
     if f >= 1.0 {
         return high;
@@ -132,6 +133,9 @@ fn check_entries(spec: &Spec) -> Result<(), StudyError> {
         if s.count == 0 {
             return Err(StudyError::invalid("sample.count".into(), 0, "must be ≥ 1"));
         }
+        if spec.optimise.is_some() {
+            return Err(StudyError::invalid("sample".into(), "[sample]", "a study samples or optimises, not both"));
+        }
     }
     for (i, v) in spec.vary.iter().enumerate() {
         let key = |field: &str| format!("vary[{i}].{field}");
@@ -178,11 +182,11 @@ fn check_entries(spec: &Spec) -> Result<(), StudyError> {
                 }
                 match count {
                     Some(0) => return Err(StudyError::invalid(key("count"), 0, "must be ≥ 1")),
-                    None if spec.sample.is_none() => {
+                    None if spec.sample.is_none() && spec.optimise.is_none() => {
                         return Err(StudyError::invalid(
                             key("count"),
                             "(none)",
-                            "a range needs a `count`, or a [sample] to draw it",
+                            "a range needs a `count`, or a [sample] or an [optimise] to draw it",
                         ));
                     }
                     None if v.group.is_some() => {
@@ -201,8 +205,18 @@ fn check_entries(spec: &Spec) -> Result<(), StudyError> {
                 return Err(StudyError::invalid(key("bases"), format!("{bad:?}"), "names no [[base]] label"));
             }
         }
+        if let Some(start) = v.start {
+            let inside = v.range.is_some_and(|[low, high]| (low..=high).contains(&start));
+            if !(spec.optimise.is_some() && spec.sampled(i) && inside) {
+                return Err(StudyError::invalid(
+                    key("start"),
+                    start,
+                    "belongs to an optimised `range` (no `count`, an [optimise]), inside it",
+                ));
+            }
+        }
     }
-    Ok(())
+    super::optimise::check(spec)
 }
 
 /// One group of zipped entries and its rows: the Latin-hypercube sample, or the entries' values
@@ -219,8 +233,10 @@ fn group(spec: &Spec, entries: Vec<usize>) -> Result<Group, StudyError> {
             ));
         }
     }
-    let rows = if spec.sampled(entries[0]) {
-        let s = spec.sample.expect("sampled entries imply [sample]");
+    let rows = if spec.sampled(entries[0]) && spec.optimise.is_some() {
+        spec.drawn.iter().map(|row| row.iter().map(|&x| toml::Value::Float(x)).collect()).collect()
+    } else if spec.sampled(entries[0]) {
+        let s = spec.sample.expect("sampled entries imply [sample] or [optimise]");
         latin_hypercube(spec, &entries, s.count, s.seed)
     } else {
         let columns: Vec<Vec<toml::Value>> = entries.iter().map(|&e| grid_values(spec, e)).collect();
@@ -245,10 +261,13 @@ pub fn literal(value: &toml::Value) -> String {
     }
 }
 
-/// Every point of the study, in the study's order.
+/// Every point of the study, in the study's order. An optimisation's points come after every
+/// other base's, row by row, so that the points of a new generation append to the study.
 pub fn expand(spec: &Spec) -> Result<Vec<Point>, StudyError> {
     let groups = groups(spec)?;
+    let sample_group = groups.iter().position(|g| spec.sampled(g.entries[0]));
     let mut points = Vec::new();
+    let mut rows_of: Vec<Option<usize>> = Vec::new();
     for b in 0..spec.bases.len() {
         let own: Vec<&Group> = groups.iter().filter(|g| spec.applies(g.entries[0], b)).collect();
         let total: usize = own.iter().map(|g| g.rows.len()).product();
@@ -269,8 +288,16 @@ pub fn expand(spec: &Spec) -> Result<Vec<Point>, StudyError> {
             let mut overrides = spec.study.set.clone();
             overrides.extend(spec.bases[b].set.iter().cloned());
             overrides.extend(values.iter().map(|(v, x)| format!("{}={}", spec.vary[*v].key, literal(x))));
+            rows_of.push(
+                sample_group.and_then(|s| own.iter().position(|g| std::ptr::eq(*g, &groups[s])).map(|g| picks[g])),
+            );
             points.push(Point { index: points.len(), base: b, values, overrides });
         }
+    }
+    if spec.optimise.is_some() {
+        let mut order: Vec<usize> = (0..points.len()).collect();
+        order.sort_by_key(|&p| rows_of[p].map_or(0, |r| r + 1));
+        points = order.iter().enumerate().map(|(i, &p)| Point { index: i, ..points[p].clone() }).collect();
     }
     Ok(points)
 }

@@ -42,6 +42,9 @@ pub struct StudyResults {
     pub timing: Option<Timing>,
     /// The recorded points, in point order.
     pub records: Vec<Outcome>,
+    /// The rows an optimiser drew, one value per optimised entry (docs/studies.md "[optimise]").
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub drawn: Vec<Vec<f64>>,
 }
 
 impl StudyResults {
@@ -56,11 +59,12 @@ impl StudyResults {
     /// The study file of these results, checked as a loaded one is (its structure, criteria,
     /// objectives and figures): a study.json is input, not trusted.
     pub fn spec(&self) -> Result<Spec, StudyError> {
-        let spec: Spec = toml::from_str(&self.spec_text).map_err(|e| StudyError::Spec {
+        let mut spec: Spec = toml::from_str(&self.spec_text).map_err(|e| StudyError::Spec {
             path: "study.json".into(),
             key: "spec_text".into(),
             message: e.message().to_string(),
         })?;
+        spec.drawn = self.drawn.clone();
         expand(&spec)?;
         judge::check(&spec)?;
         Ok(spec)
@@ -121,5 +125,6 @@ pub fn merge(dirs: &[PathBuf]) -> Result<StudyResults, StudyError> {
         shard: None,
         timing: None,
         records,
+        drawn: first.drawn.clone(),
     })
 }

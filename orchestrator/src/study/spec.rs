@@ -22,6 +22,9 @@ pub struct Spec {
     /// `[sample]`: a Latin-hypercube sample of the `range` entries that give no `count`.
     #[serde(default)]
     pub sample: Option<Sample>,
+    /// `[optimise]`: the `range` entries without a `count` searched by an optimiser instead.
+    #[serde(default)]
+    pub optimise: Option<Optimise>,
     /// `[[objective]]`: what ranks the designs, first objective first.
     #[serde(default, rename = "objective")]
     pub objectives: Vec<Objective>,
@@ -31,6 +34,10 @@ pub struct Spec {
     /// `[figures]`: heat maps and the Pareto plot's axes.
     #[serde(default)]
     pub figures: Figures,
+    /// The rows an optimiser has drawn so far, one value per optimised entry in file order
+    /// (kept in `study.json`, never in the file).
+    #[serde(skip)]
+    pub drawn: Vec<Vec<f64>>,
 }
 
 /// `[study]`.
@@ -100,6 +107,9 @@ pub struct Vary {
     /// The base labels it applies to (default: all).
     #[serde(default)]
     pub bases: Option<Vec<String>>,
+    /// Where an optimiser starts in a `range` (default: its middle, in its spacing).
+    #[serde(default)]
+    pub start: Option<f64>,
 }
 
 /// The sampling method of `[sample]`.
@@ -120,6 +130,36 @@ pub struct Sample {
     pub count: usize,
     /// Seed of the generator (the same seed gives the same sample everywhere).
     pub seed: u64,
+}
+
+/// The optimiser of `[optimise]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Optimiser {
+    /// CMA-ES (Hansen 2016, "The CMA Evolution Strategy: A Tutorial").
+    CmaEs,
+}
+
+/// `[optimise]`: a search over the optimised entries, one generation of designs a batch.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Optimise {
+    /// The optimiser.
+    pub method: Optimiser,
+    /// Generations to run.
+    pub generations: usize,
+    /// Designs a generation, λ (default 4 + ⌊3 ln n⌋ for n optimised entries).
+    #[serde(default)]
+    pub population: Option<usize>,
+    /// Seed of the generator: the same seed gives the same search on every machine.
+    pub seed: u64,
+    /// Initial step size σ0, in the unit cube the ranges are mapped to (default 0.3).
+    #[serde(default = "default_sigma")]
+    pub sigma: f64,
+}
+
+fn default_sigma() -> f64 {
+    0.3
 }
 
 /// Minimise or maximise.
@@ -180,6 +220,10 @@ pub struct Criterion {
     /// The metric (bound, reduction).
     #[serde(default)]
     pub metric: Option<String>,
+    /// Several metrics instead of one (reduction): its figure is the smallest of their
+    /// reductions, so it passes when every one reaches `at_least`.
+    #[serde(default)]
+    pub metrics: Option<Vec<String>>,
     /// Least value (bound).
     #[serde(default)]
     pub min: Option<f64>,
@@ -250,8 +294,18 @@ impl Spec {
         self.vary[v].bases.as_ref().is_none_or(|labels| labels.iter().any(|l| *l == self.bases[b].label))
     }
 
-    /// Whether vary entry `v` is drawn by the Latin-hypercube sample.
+    /// Whether vary entry `v` is drawn by the Latin-hypercube sample or the optimiser.
     pub fn sampled(&self, v: usize) -> bool {
-        self.sample.is_some() && self.vary[v].range.is_some() && self.vary[v].count.is_none()
+        (self.sample.is_some() || self.optimise.is_some())
+            && self.vary[v].range.is_some()
+            && self.vary[v].count.is_none()
+    }
+
+    /// The entries the optimiser searches, in file order (none without `[optimise]`).
+    pub fn optimised(&self) -> Vec<usize> {
+        if self.optimise.is_none() {
+            return Vec::new();
+        }
+        (0..self.vary.len()).filter(|&v| self.sampled(v)).collect()
     }
 }
