@@ -141,8 +141,9 @@ fn paper_searches_the_soft_mount_and_writes_the_table_and_every_figure() {
     assert_eq!(search["points"], 3, "{search}");
     let c = json(&dir.join("comparison.json"));
     let labels: Vec<&str> = c["columns"].as_array().unwrap().iter().map(|c| c["label"].as_str().unwrap()).collect();
-    // The stiff 1e6 N/m mount whirls backward like the stiff ring; the soft one is the strongest.
-    assert_eq!(labels, ["stiff ring", "soft mount 9e4/8.5e2", "active-500rpm", "active-extended-500rpm"]);
+    // The stiff 1e6 N/m mount whirls backward like the stiff ring; the soft one is the strongest,
+    // and stiff enough to carry the ring (≥ 4.9e4 N/m).
+    assert_eq!(labels, ["stiff ring", "soft mount 9e4/8.5e2 (buildable)", "active-500rpm", "active-extended-500rpm"]);
     let dirs: Vec<&str> = c["columns"].as_array().unwrap().iter().map(|c| c["dir"].as_str().unwrap()).collect();
     assert!(dirs[..2].iter().all(|d| d.contains("soft-mount/points/")), "{dirs:?}");
     for f in [
@@ -203,7 +204,7 @@ fn robustness_prints_a_table_per_configuration_and_the_points_each_passes() {
     assert!(dir.join("study.csv").is_file() && dir.join("study.json").is_file());
     let configurations = r["configurations"].as_array().unwrap();
     let labels: Vec<&str> = configurations.iter().map(|c| c["label"].as_str().unwrap()).collect();
-    assert_eq!(labels, ["stiff ring", "soft mount 9e4/8.5e2", "active-500rpm", "active-extended-500rpm"]);
+    assert_eq!(labels, ["stiff ring", "soft mount 9e4/8.5e2 (buildable)", "active-500rpm", "active-extended-500rpm"]);
     for c in configurations {
         let points = c["points"].as_array().unwrap();
         assert_eq!(points.len(), 12);
@@ -213,6 +214,14 @@ fn robustness_prints_a_table_per_configuration_and_the_points_each_passes() {
         assert!(out.contains(&format!("{} (", c["label"].as_str().unwrap())));
         assert!(points.iter().all(|p| dir.join(p["dir"].as_str().unwrap()).join("summary.json").is_file()));
     }
+    // Every point has its passive floor, below what the stiff ring leaves.
+    let floors = r["floors"].as_array().unwrap();
+    assert_eq!(floors.len(), 12);
+    for (f, p) in floors.iter().zip(configurations[0]["points"].as_array().unwrap()) {
+        let floor = f["passive_floor_m"].as_f64().unwrap();
+        assert!(floor > 0.0 && floor < p["metrics"]["deflection"]["shaft_steady_max_m"]["value"].as_f64().unwrap());
+    }
+    assert!(out.contains("passive floor of the deflection criterion"), "{out}");
     // Half a second after the onset the stiff ring already whirls backward wherever μ ≥ 0.3.
     let stiff = configurations[0]["points"].as_array().unwrap();
     let mu = |p: &serde_json::Value| p["conditions"][1]["value"].as_f64().unwrap();

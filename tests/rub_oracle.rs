@@ -4,13 +4,13 @@
 //! F_u = 10 N, whose ring loop is a mount with the controller's sampled transfer function.
 
 use controller::{ControllerConfig, ControllerParameters, ControllerState};
-use nalgebra::{Complex, DVector};
+use nalgebra::Complex;
 use plant::closed_loop::{run_closed_loop, Sample};
 use plant::link::Computed;
 use plant::metrics::{compute, MetricWindows};
-use plant::rig::{rotor_definition, rpm_to_rad_per_s, Rig};
-use plant::rotor::{dof, ComplexRotor};
+use plant::rig::{rpm_to_rad_per_s, Rig};
 use plant::scenario::Scenario;
+use plant::steady_rub::SteadyRub;
 use protocol::{ActuatorCommand, Phase, SensorFrame};
 
 type C64 = Complex<f64>;
@@ -26,62 +26,9 @@ fn scenario(file: &str, overrides: &[String]) -> Scenario {
     Scenario::load(std::path::Path::new(file), overrides).unwrap()
 }
 
-/// A steady synchronous rub: the contact force and the complex amplitudes of e^{iΩt}.
-#[derive(Debug, Clone, Copy)]
-struct SteadyRub {
-    /// Normal contact force F_N (rubsim: the mean F_k) [N].
-    force: f64,
-    /// Rotor centre at the aux disc, R [m].
-    rotor: C64,
-    /// Ring centre, X [m].
-    ring: C64,
-    /// Largest lateral deflection over the shaft's nodes (rubsim: its steady maximum) [m].
-    deflection: f64,
-}
-
-/// The ring's dynamic stiffness Z(|X|) at the spin: force on the ring over its displacement, as
-/// complex amplitudes of e^{iΩt}; it may depend on the orbit radius |X| (a friction's does).
-type RingImpedance<'a> = &'a dyn Fn(f64) -> C64;
-
-/// The oracle (docs/validation.md): W = W_u − F_N(1 + iμ)e^{iψ} W_b, X = F_N(1 + iμ)e^{iψ}/Z and
-/// R − X = δ0 e^{iψ} at the aux node. With q = (1 + iμ)(h_r + 1/Z), |δ0 + F_N q| = |R_u|: F_N is
-/// the positive root of |q|²F² + 2δ0 Re(q) F + δ0² − |R_u|² = 0 and e^{iψ} = R_u/(δ0 + F_N q).
-/// A Z that depends on |X| is iterated to a fixed point.
-fn steady_rub(s: &Scenario, ring: RingImpedance) -> SteadyRub {
-    let omega = rpm_to_rad_per_s(s.spin.speed_rpm);
-    let rig = Rig::from_scenario(s).unwrap();
-    let model = rig.rotor();
-    let complex = ComplexRotor::new(model).unwrap();
-    let def = rotor_definition(s, vec![]);
-    let index = |node: usize| complex.index_of(model.free_index(node, dof::U).unwrap()).unwrap();
-    let response = |node: usize, f: C64| {
-        let mut force = DVector::from_element(complex.dofs(), C64::new(0.0, 0.0));
-        force[index(node)] = f;
-        complex.forced_response(omega, &force).unwrap()
-    };
-    let (unbalance, aux) = (def.disc(&s.unbalance.disc).unwrap().node, def.disc(&s.ring.disc).unwrap().node);
-    let w_u = response(unbalance, C64::from_polar(s.unbalance.force, s.unbalance.phase));
-    let w_b = response(aux, C64::new(1.0, 0.0));
-    let (r_u, h_r) = (w_u[index(aux)], w_b[index(aux)]);
-    let (delta, friction) = (s.ring.clearance, C64::new(1.0, s.contact.mu));
-    let mut radius = 0.0;
-    for _ in 0..100 {
-        let z = ring(radius);
-        let q = friction * (h_r + 1.0 / z);
-        let (a, b, c) = (q.norm_sqr(), 2.0 * delta * q.re, delta * delta - r_u.norm_sqr());
-        let force = (-b + (b * b - 4.0 * a * c).sqrt()) / (2.0 * a);
-        assert!(force > 0.0, "no contact: the free orbit {} m lies inside the clearance", r_u.norm());
-        // The force on the ring; the rotor takes its opposite.
-        let contact = friction * force * r_u / (delta + q * force);
-        let next = (contact / z).norm();
-        if (next - radius).abs() <= 1e-13 * next {
-            let deflection =
-                (0..def.nodes()).map(|n| (w_u[index(n)] - contact * w_b[index(n)]).norm()).fold(0.0, f64::max);
-            return SteadyRub { force, rotor: r_u - contact * h_r, ring: contact / z, deflection };
-        }
-        radius = next;
-    }
-    panic!("the ring's orbit radius did not settle");
+/// The oracle (docs/validation.md), `plant::steady_rub`, in a ring of dynamic stiffness `ring`.
+fn steady_rub(s: &Scenario, ring: &dyn Fn(f64) -> C64) -> SteadyRub {
+    plant::steady_rub::steady_rub(s, &|radius| 1.0 / ring(radius)).unwrap()
 }
 
 /// A passive mount per axis: Z = k − m_a Ω² + iΩc.
@@ -197,6 +144,9 @@ fn soft_mounts_reach_the_frequency_domain_steady_state() {
         let (measured, _) = rubsim(&s, None);
         let what = format!("mount {k} N/m, {c} N s/m");
         agree(&what, &measured, &steady_rub(&s, &mount(&s, k, c)), [1e-4, 1e-4, 2e-4, 2e-3]);
+        // And rubsim's run stays above the passive floor (docs/metrics.md "Baselines").
+        let floor = plant::steady_rub::passive_floor(&s).unwrap();
+        assert!(measured.deflection > floor, "{what}: {} m below the floor {floor} m", measured.deflection);
     }
 }
 
@@ -246,6 +196,33 @@ fn the_reference_law_is_a_mount_below_30_n() {
                 &mounted,
                 [2e-3, 1e-2, 0.25, 1.1e-2],
             );
+        }
+    }
+}
+
+/// The passive floor of the robustness map (docs/metrics.md "Baselines"): at each of its 12
+/// points, no passive mount of a frequency-domain scan (k from just above m_a Ω² to 1e8 N/m, c
+/// from 0 to 2e4 N s/m) leaves less steady largest deflection than the rigid centred ring, and
+/// the floor grows with F_u as the map's analysis found: 0.49 / 0.59 / 0.70 / 0.82 mm.
+#[test]
+fn no_passive_mount_goes_below_the_rigid_centred_ring() {
+    for (f_u, expected) in [(10.0, 0.49e-3), (20.0, 0.59e-3), (30.0, 0.70e-3), (40.0, 0.82e-3)] {
+        for mu in [0.2, 0.3, 0.5] {
+            let s = scenario(PASSIVE, &[format!("unbalance.force={f_u}"), format!("contact.mu={mu}")]);
+            let model = plant::steady_rub::RubModel::new(&s).unwrap();
+            let floor = model.passive_floor().unwrap();
+            eprintln!("F_u {f_u} N, μ {mu}: floor {floor:.4e} m");
+            assert!((floor - expected).abs() <= 0.03 * expected, "F_u {f_u}, μ {mu}: floor {floor:.4e} m");
+            let m_a_omega2 = s.ring.mass * rpm_to_rad_per_s(s.spin.speed_rpm).powi(2);
+            let mut solved = 0;
+            for k in (0..=30).map(|j| 1.01 * m_a_omega2 * (1e8 / m_a_omega2).powf(j as f64 / 30.0)) {
+                for c in [0.0, 50.0, 200.0, 1000.0, 2000.0, 5000.0, 2e4] {
+                    let rub = model.rub(&|_| 1.0 / mount(&s, k, c)(0.0)).unwrap();
+                    assert!(rub.deflection >= floor, "F_u {f_u}, μ {mu}, mount {k:.3e}/{c}: {:.4e} m", rub.deflection);
+                    solved += 1;
+                }
+            }
+            assert_eq!(solved, 31 * 7);
         }
     }
 }

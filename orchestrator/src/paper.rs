@@ -139,6 +139,22 @@ pub fn paper(
     let baseline = &search.loaded[table.designs[stiff_design].points[0]];
     let mut dirs: Vec<PathBuf> = vec![point_dir(stiff_design)?, point_dir(best)?];
     let mut labels = vec![table.designs[stiff_design].short_label(), table.designs[best].short_label()];
+    // The strongest mount a ring can be built on (docs/metrics.md "Baselines"): the strongest of
+    // all when it is stiff enough, else a column of its own beside the idealised one.
+    let least = crate::map::buildable_stiffness(baseline);
+    match crate::map::strongest_stiffer(&table, mounts, &paper_name, least) {
+        Some(buildable) if buildable == best => labels[1].push_str(" (buildable)"),
+        Some(buildable) => {
+            labels[1].push_str(" (idealised)");
+            dirs.push(point_dir(buildable)?);
+            labels.push(table.designs[buildable].short_label().replacen(
+                &table.designs[buildable].base,
+                "buildable",
+                1,
+            ));
+        }
+        None => println!("no soft mount of {least:.3e} N/m or more stayed within its travel"),
+    }
     // The controllers as the paper ran its own: plant and controller in two processes.
     let options = CosimOptions::lock_step(None, protocol::ipc::WaitMode::Hybrid, std::time::Duration::from_secs(5));
     for (label, file, overrides) in controllers {

@@ -51,4 +51,5 @@ pub mod rig;
 pub mod rotor;
 pub mod scenario;
 pub mod spin;
+pub mod steady_rub;
 pub mod timestepping;

@@ -56,7 +56,8 @@ pub fn run(args: Args) -> Result<(), Failure> {
     };
     let (results, table) = study::execute(&plan, &args.out, &options)?;
     study::write_figures(&table, &args.out)?;
-    let report = MapReport::build(&table, &results.records, &map.modes)?;
+    let least = plan.loaded.first().map_or(0.0, crate::map::buildable_stiffness);
+    let report = MapReport::build(&table, &results.records, &map.modes, &plan.loaded, least)?;
     report.print();
     let path = args.out.join("robustness.json");
     plant::files::write_json(&path, &report).map_err(anyhow::Error::from)?;

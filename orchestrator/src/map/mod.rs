@@ -179,10 +179,34 @@ pub fn paper_criterion(spec: &Spec) -> Result<(String, usize), StudyError> {
 /// the study's ranking (most points passed, then the objectives in order). `None` if every
 /// design left its travel somewhere or failed.
 pub fn strongest(table: &Table, b: usize, paper: &str) -> Option<usize> {
+    strongest_stiffer(table, b, paper, 0.0)
+}
+
+/// The strongest design of base `b`, as [`strongest`], among the mounts of at least
+/// `least_stiffness` [N/m]: the strongest buildable mount with [`buildable_stiffness`].
+pub fn strongest_stiffer(table: &Table, b: usize, paper: &str, least_stiffness: f64) -> Option<usize> {
     let label = &table.spec.bases[b].label;
     let within = format!("{paper}.within_travel");
     let inside = |d: usize| {
         table.designs[d].points.iter().all(|&p| table.cell(p, &within) == Some(&crate::study::Cell::Bool(true)))
     };
-    table.ranking().into_iter().find(|&d| table.designs[d].base == *label && inside(d))
+    let stiff_enough = |d: usize| {
+        let prefix = format!("{}=", MOUNT_KEYS[0]);
+        table.designs[d]
+            .parameters
+            .iter()
+            .find_map(|p| p.strip_prefix(&prefix)?.parse::<f64>().ok())
+            .is_some_and(|k| k >= least_stiffness)
+    };
+    table.ranking().into_iter().find(|&d| table.designs[d].base == *label && inside(d) && stiff_enough(d))
+}
+
+/// Standard gravity [m/s²].
+const GRAVITY: f64 = 9.80665;
+
+/// The least mount stiffness per axis a ring can be built on [N/m]: under its own weight on a
+/// horizontal rotor it sags m_a g / k, which must stay within a third of the clearance δ0, or the
+/// ring sits on the rotor at rest. 4.9e4 N/m for the reference rig's 0.5 kg ring and 0.3 mm.
+pub fn buildable_stiffness(s: &plant::scenario::Scenario) -> f64 {
+    3.0 * s.ring.mass * GRAVITY / s.ring.clearance
 }

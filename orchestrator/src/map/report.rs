@@ -6,7 +6,7 @@
 use std::path::PathBuf;
 
 use plant::metrics::RunMetrics;
-use plant::scenario::Mode;
+use plant::scenario::{Mode, Scenario};
 use serde::Serialize;
 
 use super::{paper_criterion, strongest};
@@ -69,6 +69,25 @@ pub struct ConfigurationReport {
     pub passed: usize,
 }
 
+/// The passive floor of the deflection criterion at one point of the map (docs/metrics.md
+/// "Baselines").
+#[derive(Debug, Clone, Serialize)]
+pub struct Floor {
+    /// The point's conditions.
+    pub conditions: Vec<Condition>,
+    /// The least steady largest deflection a passive ring can give here: a rigid ring centred
+    /// on the bearing axis in synchronous full rub, in the frequency domain [m] (none: the model
+    /// failed, with `error`).
+    pub passive_floor_m: Option<f64>,
+    /// What the paper's deflection criterion asks here: (1 − 0.75) × the stiff ring's steady
+    /// largest deflection [m] (none if the stiff ring's run failed).
+    pub paper_asks_m: Option<f64>,
+    /// Whether a passive design can meet that criterion: the floor is below what it asks.
+    pub passive_reachable: Option<bool>,
+    /// Why there is no floor.
+    pub error: Option<String>,
+}
+
 /// `robustness.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct MapReport {
@@ -83,6 +102,8 @@ pub struct MapReport {
     pub strongest_mount: Option<usize>,
     /// The configurations, the stiff ring first.
     pub configurations: Vec<ConfigurationReport>,
+    /// The passive floor of the deflection criterion at each of the stiff ring's points.
+    pub floors: Vec<Floor>,
 }
 
 /// The conditions of point `p` as (key, literal), for matching points of two designs.
@@ -98,8 +119,16 @@ fn conditions(table: &Table, p: usize) -> Vec<(String, String)> {
 
 impl MapReport {
     /// The report of a map study's `table` and `records` (in point order or not); `modes` is
-    /// each base's.
-    pub fn build(table: &Table, records: &[Outcome], modes: &[Mode]) -> Result<Self, StudyError> {
+    /// each base's and `scenarios` each point's; a mount of `least_stiffness` [N/m] or more can
+    /// be built ([`super::buildable_stiffness`]), and the strongest of those joins the strongest
+    /// mount.
+    pub fn build(
+        table: &Table,
+        records: &[Outcome],
+        modes: &[Mode],
+        scenarios: &[Scenario],
+        least_stiffness: f64,
+    ) -> Result<Self, StudyError> {
         let spec = &table.spec;
         let (paper, stiff) = paper_criterion(spec)?;
         let mut by_point: Vec<Option<&Outcome>> = vec![None; table.points.len()];
@@ -123,13 +152,16 @@ impl MapReport {
             })
             .collect();
         let best = mounts.first().and_then(|&d| strongest(table, base_of(d), &paper));
+        let stiffest =
+            mounts.first().and_then(|&d| super::strongest_stiffer(table, base_of(d), &paper, least_stiffness));
+        let buildable = stiffest.filter(|&b| Some(b) != best);
         // Each design a configuration, the searched mounts folded into the strongest at the
         // place of the first of them.
         let mut chosen: Vec<usize> = Vec::new();
         for d in 0..table.designs.len() {
             match (searched(d), best) {
                 (false, _) => chosen.push(d),
-                (true, Some(b)) if Some(&d) == mounts.first() => chosen.push(b),
+                (true, Some(b)) if Some(&d) == mounts.first() => chosen.extend([b].into_iter().chain(buildable)),
                 _ => {}
             }
         }
@@ -143,7 +175,7 @@ impl MapReport {
             q.and_then(|q| by_point[q]).filter(|r| r.status == Status::Complete).and_then(|r| r.metrics.as_ref())
         };
         let stiff_design = chosen.first().copied();
-        let configurations = chosen
+        let configurations: Vec<ConfigurationReport> = chosen
             .iter()
             .map(|&d| {
                 let points: Vec<PointReport> = table.designs[d]
@@ -182,19 +214,35 @@ impl MapReport {
                     .collect();
                 let passed = points.iter().filter(|p| p.verdict.is_some_and(|v| v.success)).count();
                 let design = &table.designs[d];
-                ConfigurationReport {
-                    label: design.short_label(),
-                    base: design.base.clone(),
-                    mode: modes[base_of(d)],
-                    points,
-                    passed,
-                }
+                let label = match (Some(d) == buildable, Some(d) == best) {
+                    (true, _) => design.short_label().replacen(&design.base, "buildable", 1),
+                    (false, true) if stiffest == best => format!("{} (buildable)", design.short_label()),
+                    (false, true) => format!("{} (idealised)", design.short_label()),
+                    (false, false) => design.short_label(),
+                };
+                ConfigurationReport { label, base: design.base.clone(), mode: modes[base_of(d)], points, passed }
             })
             .collect();
+        let floors = stiff_design.map_or_else(Vec::new, |s| {
+            let stiff = &configurations[0];
+            table.designs[s].points.iter().zip(&stiff.points).map(|(&p, point)| floor(&scenarios[p], point)).collect()
+        });
         let keys = spec.vary.iter().filter(|v| v.condition).map(|v| v.key.clone()).collect();
         let strongest_mount = best.and_then(|b| mounts.iter().position(|&d| d == b));
-        Ok(Self { criteria: PAPER, conditions: keys, mounts: scores, strongest_mount, configurations })
+        Ok(Self { criteria: PAPER, conditions: keys, mounts: scores, strongest_mount, configurations, floors })
     }
+}
+
+/// The passive floor at the stiff ring's `point` of scenario `s`.
+fn floor(s: &Scenario, point: &PointReport) -> Floor {
+    let (passive_floor_m, error) = match plant::steady_rub::passive_floor(s) {
+        Ok(f) => (Some(f), None),
+        Err(e) => (None, Some(e.to_string())),
+    };
+    let paper_asks_m =
+        point.metrics.as_ref().map(|m| (1.0 - PAPER.deflection_reduction) * m.deflection.shaft_steady_max_m.value);
+    let passive_reachable = passive_floor_m.zip(paper_asks_m).map(|(f, asks)| f < asks);
+    Floor { conditions: point.conditions.clone(), passive_floor_m, paper_asks_m, passive_reachable, error }
 }
 
 /// A condition's column heading: the symbol of a key the rig's maps vary, else the key.
@@ -267,6 +315,7 @@ impl MapReport {
                 println!(" | {result}");
             }
         }
+        self.print_floors();
         let summary: Vec<String> = self
             .configurations
             .iter()
@@ -278,5 +327,31 @@ impl MapReport {
             self.configurations.first().map_or("", |c| c.label.as_str()),
             summary.join(", ")
         );
+    }
+
+    /// The passive floor of the paper's deflection criterion at each point, and where no passive
+    /// design can meet it.
+    fn print_floors(&self) {
+        if self.floors.is_empty() {
+            return;
+        }
+        println!("\npassive floor of the deflection criterion (a rigid centred ring in synchronous full rub):");
+        for key in &self.conditions {
+            print!("{:>6} ", heading(key));
+        }
+        println!("| {:>9} {:>12} | passive designs", "floor mm", "Δd −75 % mm");
+        let mm = |x: Option<f64>| x.map_or("-".into(), |x| format!("{:.3}", 1e3 * x));
+        for f in &self.floors {
+            for condition in &f.conditions {
+                print!("{:>6} ", literal(&condition.value));
+            }
+            let verdict = match (f.passive_reachable, &f.error) {
+                (Some(true), _) => "can meet it".to_string(),
+                (Some(false), _) => "cannot meet it".to_string(),
+                (None, Some(e)) => format!("no floor: {e}"),
+                (None, None) => "-".to_string(),
+            };
+            println!("| {:>9} {:>12} | {verdict}", mm(f.passive_floor_m), mm(f.paper_asks_m));
+        }
     }
 }

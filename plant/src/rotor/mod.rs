@@ -5,7 +5,7 @@ pub mod model;
 pub mod reduction;
 pub mod shaft;
 
-pub use complex::{ComplexRotor, DampedMode};
+pub use complex::{ComplexRotor, ComplexRotorError, DampedMode};
 pub use model::{dof, Bearing, Disc, RotorDamping, RotorDefinition, RotorError, RotorModel};
 pub use reduction::{ReducedRotor, Reduction};
 pub use shaft::ShaftSection;
