@@ -423,3 +423,21 @@ fn an_interrupted_study_in_process_keeps_the_records_of_its_point() {
     ok(&study(&args, &[]));
     assert!(point.join("outcome.json").exists());
 }
+
+/// Every study shipped in `studies/` loads and passes every check a run makes before its first
+/// point (each point's scenario resolved and validated), so none is found broken only when run.
+#[test]
+fn every_shipped_study_is_checked_before_it_is_run() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../studies");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 7, "{files:?}");
+    for file in &files {
+        let plan = rubsim_orchestrator::study::Plan::load(file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+        assert!(!plan.points.is_empty(), "{}", file.display());
+    }
+}
