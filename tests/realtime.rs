@@ -127,3 +127,40 @@ fn realtime_options_are_refused_where_they_do_not_apply() {
     let o = rubsim(&["run", ACTIVE, "--out", out.to_str().unwrap(), "--miss", "stop"]);
     assert_eq!(o.status.code(), Some(2), "--miss needs --realtime: {}", stderr(&o));
 }
+
+/// A controller that stops answering a paced run of the reference's 0.1 ms periods (it sleeps
+/// 30 s at period 1999) ends the run after the peer timeout, not after its sleep: the plant's
+/// wait near a deadline never rounds to "wait for ever", and an overrunning plant still checks
+/// its peer. Before, the 1 s run stalled for 40 s and ended `ok` with 8 000 misses.
+#[test]
+fn a_controller_that_stops_answering_a_paced_run_is_reported_after_the_peer_timeout() {
+    let dir = support::temp_dir("realtime", "stopped");
+    let wrapper = controller_with(&dir, "--fault-slow-every 2000 --fault-slow-by 30");
+    let out = dir.join("run");
+    let o = rubsim(&[
+        "run",
+        ACTIVE,
+        "--out",
+        out.to_str().unwrap(),
+        "--realtime",
+        "--peer-timeout",
+        "0.5",
+        "--controller",
+        wrapper.to_str().unwrap(),
+        "--set",
+        "timing.t_end=1.0",
+        "--set",
+        "unbalance.t_on=0.01",
+        "--set",
+        "metrics.steady_window=0.1",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("the controller process sent nothing for") && e.contains("it hangs"), "{e}");
+    let s = summary(&out);
+    assert_eq!(s["status"], "failed", "{s}");
+    assert!(
+        support::processes(&format!("rubsim-controller.*{}", dir.display())).is_empty(),
+        "the controller outlived the run"
+    );
+}

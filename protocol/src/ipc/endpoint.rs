@@ -17,6 +17,10 @@ use crate::{ActuatorCommand, SensorFrame};
 
 /// A wait's slice: after each empty one the waiter checks for signals and the peer's liveness.
 pub(super) const SLICE: Duration = Duration::from_millis(100);
+
+/// The shortest wait the real-time wait (`receive_until`) blocks for: below it, it spins. iceoryx2
+/// truncates a timed wait to whole microseconds, and a timeout of zero blocks for ever.
+const SHORTEST_TIMED_WAIT: Duration = Duration::from_micros(20);
 /// Messages a subscriber of `PREFIX/sensor` or `PREFIX/command` holds before the oldest is lost.
 pub const SUBSCRIBER_BUFFER: usize = 64;
 /// What a publish must come before the end of the controller's polling to leave out its
@@ -396,9 +400,8 @@ impl<Tx: std::fmt::Debug + ZeroCopySend + Copy + 'static, Rx: std::fmt::Debug + 
                 return Ok(in_time);
             }
             let now = now_ns();
-            if now >= deadline_ns {
-                return Ok(false);
-            }
+            // The peer is checked before the deadline returns: a plant that overruns every
+            // period never waits, and must still notice a peer that went silent.
             if self.last_signal_poll.get().elapsed() > SLICE {
                 self.last_signal_poll.set(Instant::now());
                 self.check_peer(k)?;
@@ -407,10 +410,16 @@ impl<Tx: std::fmt::Debug + ZeroCopySend + Copy + 'static, Rx: std::fmt::Debug + 
                     return Err(IpcError::PeerHung { peer: self.peer_name, k, waited_s: silent.as_secs_f64() });
                 }
             }
-            if now < spin_until {
+            if now >= deadline_ns {
+                return Ok(false);
+            }
+            let left = Duration::from_nanos(deadline_ns - now);
+            // A timed wait rounds to whole microseconds, and one of zero waits for ever: the
+            // last stretch before a deadline is spun.
+            if now < spin_until || left < SHORTEST_TIMED_WAIT {
                 std::hint::spin_loop();
             } else {
-                let _ = self.listener.timed_wait(|_| {}, SLICE.min(Duration::from_nanos(deadline_ns - now)));
+                let _ = self.listener.timed_wait(|_| {}, SLICE.min(left));
             }
         }
     }
