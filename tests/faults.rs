@@ -354,3 +354,34 @@ fn modes_of_a_finely_meshed_rotor() {
     let o = rubsim(&["modes", PASSIVE, "--set", "shaft.elements=64", "--speeds", "500"]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+/// Issue 31, item 2: SIGKILL of `rubsim` (which cannot clean up) takes the plant and the
+/// controller with it, and the run directory stays locked while any process of the run lives:
+/// a `--force` run into it is refused until they are gone, then accepted, and nothing of the
+/// killed run writes into it afterwards.
+#[test]
+fn sigkill_of_the_orchestrator_leaves_no_orphan() {
+    let dir = temp_dir("sigkill");
+    // Ten simulated minutes: about 25 s on its own, far beyond the 10 s the orphans are given.
+    let child = spawn(&run_args(ACTIVE, &dir, &["--set", "timing.t_end=600.0"]));
+    wait_for_log(&dir, 20_000);
+    signal(&format!("rubsim run .*{}", dir.display()), "-KILL");
+    let o = watchdog(child, Duration::from_secs(20));
+    assert_eq!(o.status.code(), None, "killed by a signal");
+    let pattern = format!("rubsim-(plant|controller).*{}", dir.display());
+    let started = std::time::Instant::now();
+    while !processes(&pattern).is_empty() {
+        assert!(started.elapsed() < Duration::from_secs(10), "orphans left: {}", processes(&pattern));
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let again = rubsim(&run_args(
+        PASSIVE,
+        &dir,
+        &["--force", "--set", "timing.t_end=0.2", "--set", "unbalance.t_on=0.1", "--set", "metrics.steady_window=0.05"],
+    ));
+    assert!(again.status.success(), "{}", stderr(&again));
+    let s = summary(&dir);
+    std::thread::sleep(Duration::from_millis(300));
+    assert_eq!(summary(&dir), s, "the killed run's processes wrote into the new run");
+    assert_eq!(s["mode"], "passive");
+}

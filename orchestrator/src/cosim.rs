@@ -116,15 +116,25 @@ struct Ended {
 
 impl Process {
     fn spawn(name: &'static str, program: &Path, args: &[String], log: &Path) -> anyhow::Result<Self> {
-        let mut child = Command::new(program)
-            .args(args)
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .process_group(0)
-            .kill_on_drop(true)
-            .spawn()
-            .with_context(|| format!("cannot start {}", program.display()))?;
+        let parent = std::process::id();
+        let mut command = Command::new(program);
+        command.args(args).stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::piped()).process_group(0);
+        // The process ends with us: SIGTERM (which it handles as Ctrl-C) when this thread of
+        // ours dies, even by SIGKILL, and it does not start if we died before it could ask.
+        // SAFETY: prctl(2) and getppid(2) are async-signal-safe and touch no memory of ours.
+        unsafe {
+            command.pre_exec(move || {
+                if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM) != 0 {
+                    return Err(std::io::Error::last_os_error());
+                }
+                if libc::getppid() as u32 != parent {
+                    return Err(std::io::Error::other("the orchestrator ended before the process started"));
+                }
+                Ok(())
+            });
+        }
+        let mut child =
+            command.kill_on_drop(true).spawn().with_context(|| format!("cannot start {}", program.display()))?;
         let pid = child.id();
         let tail = Arc::new(Mutex::new(VecDeque::new()));
         let stderr = child.stderr.take().context("stderr is piped")?;

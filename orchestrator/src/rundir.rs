@@ -88,7 +88,20 @@ pub fn lock(dir: &Path) -> Result<File, RunDirError> {
     }
     lock.set_len(0).and_then(|_| lock.rewind()).map_err(unusable)?;
     writeln!(lock, "{}", std::process::id()).map_err(unusable)?;
+    inherit(&lock).map_err(unusable)?;
     Ok(lock)
+}
+
+/// Lets the processes a run starts inherit its lock (no close-on-exec): the lock is on the open
+/// file, so the directory stays locked until the last process of the run has ended, even if
+/// the orchestrator was killed before them.
+fn inherit(lock: &File) -> std::io::Result<()> {
+    use std::os::fd::AsRawFd;
+    // SAFETY: fcntl(2) F_SETFD on a descriptor we own changes only its close-on-exec flag.
+    if unsafe { libc::fcntl(lock.as_raw_fd(), libc::F_SETFD, 0) } == -1 {
+        return Err(std::io::Error::last_os_error());
+    }
+    Ok(())
 }
 
 /// Removes `path`, a link itself rather than what it points to.
