@@ -355,6 +355,28 @@ fn modes_of_a_finely_meshed_rotor() {
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
+/// Issue 31, item 4: the drain of a controller's stderr is bytes, not text, and holds no line
+/// whole. A byte that is not UTF-8 stopped it: the pipe closed, the controller died of SIGPIPE at
+/// k = 0 and controller.log stayed empty. Now the run succeeds and the log has every byte: the
+/// bad one, 1 MiB without a newline, and the line after.
+#[test]
+fn a_controller_writing_bytes_that_are_not_text_is_drained_whole() {
+    let dir = temp_dir("bytes");
+    let wrapper = script(
+        &dir,
+        "controller.sh",
+        "printf 'a\\377b\\n' >&2\nhead -c 1048576 /dev/zero | tr '\\0' x >&2\necho ' and after' >&2\nexec CONTROLLER \"$@\"",
+    );
+    let out = dir.join("run");
+    let o = rubsim(&run_args(ACTIVE, &out, &[&SHORT[..], &["--controller", wrapper.to_str().unwrap()]].concat()));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let log = std::fs::read(out.join("controller.log")).unwrap();
+    assert!(log.starts_with(b"a\xffb\nxxx"), "{:?}", &log[..log.len().min(16)]);
+    let long = log.iter().filter(|&&b| b == b'x').count();
+    assert_eq!(long, 1 << 20, "the long line whole in the log");
+    assert!(log.windows(10).any(|w| w == b" and after"), "the line after it");
+}
+
 /// Issue 31, item 2: SIGKILL of `rubsim` (which cannot clean up) takes the plant and the
 /// controller with it, and the run directory stays locked while any process of the run lives:
 /// a `--force` run into it is refused until they are gone, then accepted, and nothing of the

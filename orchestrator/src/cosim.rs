@@ -20,7 +20,7 @@ use controller::ControllerFile;
 use plant::metrics::RunMetrics;
 use plant::record::Summary;
 use plant::scenario::Scenario;
-use tokio::io::{AsyncBufReadExt, BufReader};
+use tokio::io::{AsyncBufReadExt, AsyncReadExt, BufReader};
 use tokio::process::{Child, Command};
 
 /// How the processes wait for each other and how long before a peer counts as hung.
@@ -88,6 +88,13 @@ fn shared_cpu_warning(cpus: usize, wait: protocol::ipc::WaitMode) -> Option<Stri
 /// Lines of a process's standard error kept for the diagnosis; all of them go to its log file.
 const TAIL_LINES: usize = 12;
 
+/// The most of one line of a process's stderr held at once [bytes]; a longer line is passed on
+/// in pieces of this size.
+const LINE_PIECE: usize = 64 * 1024;
+
+/// The most of a line the diagnosis quotes [bytes].
+const TAIL_LINE_BYTES: usize = 400;
+
 /// How long the second process may take to end after the first one did: it notices a dead peer
 /// within one 100 ms wait slice, then writes its files [s].
 const SECOND_GRACE: Duration = Duration::from_secs(2);
@@ -141,9 +148,23 @@ impl Process {
         let mut file = plant::files::create_file(log)?;
         let keep = Arc::clone(&tail);
         let drain = tokio::spawn(async move {
-            let mut lines = BufReader::new(stderr).lines();
-            while let Ok(Some(line)) = lines.next_line().await {
-                let _ = writeln!(file, "{line}");
+            // Bytes, not text: a byte that is not UTF-8 must not stop the drain (the process
+            // would die of SIGPIPE at its next write), and a line is held at most LINE_PIECE
+            // bytes at a time (a process that never writes a newline must not fill our memory).
+            let mut input = BufReader::new(stderr);
+            let mut piece = Vec::with_capacity(LINE_PIECE);
+            loop {
+                piece.clear();
+                match (&mut input).take(LINE_PIECE as u64).read_until(b'\n', &mut piece).await {
+                    Ok(0) | Err(_) => break,
+                    Ok(_) => {}
+                }
+                let _ = file.write_all(&piece);
+                let text = piece.strip_suffix(b"\n").unwrap_or(&piece);
+                let mut line = String::from_utf8_lossy(&text[..text.len().min(TAIL_LINE_BYTES)]).into_owned();
+                if text.len() > TAIL_LINE_BYTES {
+                    line.push_str(" …");
+                }
                 let mut t = keep.lock().expect("no panic holding the lock");
                 if t.len() == TAIL_LINES {
                     t.pop_front();
