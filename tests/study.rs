@@ -295,7 +295,17 @@ fn slurm_array_shards_merge_into_the_unsharded_table() {
 fn bad_input_is_refused_before_any_run() {
     let dir = temp_dir("study", "refused");
     let out = dir.join("out");
-    let cases: [(&str, &str); 5] = [
+    // Four crossed lists of 100 values: 1e8 points a base, beyond the million a study may have.
+    let hundred = format!("[{}]", (1..=100).map(|i| format!("{i}.0")).collect::<Vec<_>>().join(", "));
+    let crossed: String = ["ring.mount_damping", "ring.mount_stiffness", "ring.mass", "unbalance.phase"]
+        .iter()
+        .map(|k| format!("[[vary]]\nkey = \"{k}\"\nvalues = {hundred}\nbases = [\"paper's law\"]\n"))
+        .collect();
+    let cases: [(&str, &str); 8] = [
+        // Sizes that would fill the memory before the first run (issue 31, item 5).
+        ("[[vary]]\nkey = \"ring.mount_damping\"\nrange = [200.0, 5000.0]\ncount = 100000000\nbases = [\"paper's law\"]\n", "`vary[2].count` = 100000000: must be ≤ 1000000"),
+        ("[[vary]]\nkey = \"ring.mount_damping\"\nrange = [200.0, 5000.0]\nbases = [\"paper's law\"]\n[sample]\nmethod = \"latin-hypercube\"\ncount = 1000000000\nseed = 1\n", "`sample.count` = 1000000000: must be ≤ 1000000"),
+        (&crossed, "a study has at most 1000000 points"),
         // A value the controller refuses: the first point with it is named.
         ("[[vary]]\nkey = \"controller.approach_alpha\"\nvalues = [3000.0, -1.0]\nbases = [\"paper's law\"]\n", "point 3 (base `paper's law`, unbalance.force=20.0, controller.f_perm=8.0, controller.approach_alpha=-1.0): `controller.approach_alpha` = -1"),
         ("[[vary]]\nkey = \"controller.alfa\"\nvalues = [1.0]\nbases = [\"paper's law\"]\n", "unknown field `alfa`"),

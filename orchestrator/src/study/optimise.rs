@@ -27,6 +27,14 @@ pub(super) fn check(spec: &Spec) -> Result<(), StudyError> {
     if let Some(p) = o.population.filter(|&p| p < 2) {
         return Err(StudyError::invalid("optimise.population".into(), p, "must be ≥ 2"));
     }
+    let designs = o.generations.checked_mul(o.population.unwrap_or(2));
+    if designs.is_none_or(|d| d > super::points::MAX_POINTS) {
+        return Err(StudyError::invalid(
+            "optimise.generations".into(),
+            o.generations,
+            &format!("generations × population must be ≤ {}", super::points::MAX_POINTS),
+        ));
+    }
     if !(o.sigma.is_finite() && o.sigma > 0.0) {
         return Err(StudyError::invalid("optimise.sigma".into(), o.sigma, "must be > 0"));
     }

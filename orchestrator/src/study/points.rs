@@ -114,6 +114,11 @@ fn groups(spec: &Spec) -> Result<Vec<Group>, StudyError> {
     members.into_iter().map(|entries| group(spec, entries)).collect()
 }
 
+/// The most points a study may have: a million 8 s runs are ten days on 2 cores, and every
+/// point is described and checked before the first run, so a larger study is refused before
+/// it fills the memory.
+pub const MAX_POINTS: usize = 1_000_000;
+
 /// The bases, the sample and each `[[vary]]` entry on its own: labels, values or a range with a
 /// count, the bases they name.
 fn check_entries(spec: &Spec) -> Result<(), StudyError> {
@@ -132,6 +137,9 @@ fn check_entries(spec: &Spec) -> Result<(), StudyError> {
     if let Some(s) = &spec.sample {
         if s.count == 0 {
             return Err(StudyError::invalid("sample.count".into(), 0, "must be ≥ 1"));
+        }
+        if s.count > MAX_POINTS {
+            return Err(StudyError::invalid("sample.count".into(), s.count, &format!("must be ≤ {MAX_POINTS}")));
         }
         if spec.optimise.is_some() {
             return Err(StudyError::invalid("sample".into(), "[sample]", "a study samples or optimises, not both"));
@@ -182,6 +190,9 @@ fn check_entries(spec: &Spec) -> Result<(), StudyError> {
                 }
                 match count {
                     Some(0) => return Err(StudyError::invalid(key("count"), 0, "must be ≥ 1")),
+                    Some(n) if n > MAX_POINTS => {
+                        return Err(StudyError::invalid(key("count"), n, &format!("must be ≤ {MAX_POINTS}")))
+                    }
                     None if spec.sample.is_none() && spec.optimise.is_none() => {
                         return Err(StudyError::invalid(
                             key("count"),
@@ -270,7 +281,18 @@ pub fn expand(spec: &Spec) -> Result<Vec<Point>, StudyError> {
     let mut rows_of: Vec<Option<usize>> = Vec::new();
     for b in 0..spec.bases.len() {
         let own: Vec<&Group> = groups.iter().filter(|g| spec.applies(g.entries[0], b)).collect();
-        let total: usize = own.iter().map(|g| g.rows.len()).product();
+        let total = own
+            .iter()
+            .try_fold(1usize, |n, g| n.checked_mul(g.rows.len()))
+            .filter(|&n| n <= MAX_POINTS - points.len())
+            .ok_or_else(|| {
+                let sizes: Vec<String> = own.iter().map(|g| g.rows.len().to_string()).collect();
+                StudyError::invalid(
+                    format!("base[{b}]"),
+                    format!("{:?} × {}", spec.bases[b].label, sizes.join(" × ")),
+                    &format!("a study has at most {MAX_POINTS} points"),
+                )
+            })?;
         for n in 0..total {
             // Mixed radix, the last group fastest.
             let mut rest = n;
