@@ -285,6 +285,18 @@ fn slurm_array_shards_merge_into_the_unsharded_table() {
     let o = tampered("index", &|r| r["shard"]["index"] = 5.into());
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("shard 5/2: the index must be below the count"), "{}", stderr(&o));
+    // Issue 31, item 6: a shard without its records, with an edited study text, or with a
+    // record outside its points/ was merged (exit 0, "12 of 24 points"; the edit unseen; `/etc`
+    // kept).
+    let o = tampered("empty", &|r| r["records"] = serde_json::json!([]));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("has recorded 0 of its 3 points; run it to the end first"), "{}", stderr(&o));
+    let o = tampered("edited", &|r| r["spec_text"] = format!("# edited\n{}", r["spec_text"].as_str().unwrap()).into());
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("holds another study text"), "{}", stderr(&o));
+    let o = tampered("outside", &|r| r["records"][0]["dir"] = "/etc".into());
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("in `/etc` is not shard 0/2's"), "{}", stderr(&o));
     let heatmap = "\n[[figures.heatmap]]\nx = \"nowhere\"\ny = \"unbalance.force\"\nmetric = \"passed\"\n";
     let o = tampered("spec", &|r| r["spec_text"] = format!("{}{heatmap}", r["spec_text"].as_str().unwrap()).into());
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));

@@ -71,13 +71,49 @@ impl StudyResults {
     }
 }
 
-/// Joins the shards' results into the study's: refuses shards of different studies, of different
-/// shard counts, a shard twice or one missing. Each record's directory is prefixed with the
-/// directory of its shard, where its run stays.
+/// A shard's records are its own: each point it owns once, each in `points/NNNN` of its index.
+fn check_records(dir: &Path, r: &StudyResults) -> Result<(), StudyError> {
+    let shard = r.shard.unwrap_or(Shard { index: 0, count: 1 });
+    let owned = (0..r.points).filter(|&p| shard.owns(p)).count();
+    let mut seen = vec![false; r.points];
+    for record in &r.records {
+        let expected = PathBuf::from("points").join(format!("{:04}", record.index));
+        if record.index >= r.points || !shard.owns(record.index) || record.dir != expected {
+            return Err(StudyError::Merge(format!(
+                "{}: a record of point {} in `{}` is not shard {shard}'s (its points are p mod {} = {}, each in \
+                 points/NNNN)",
+                dir.display(),
+                record.index,
+                record.dir.display(),
+                shard.count,
+                shard.index
+            )));
+        }
+        if std::mem::replace(&mut seen[record.index], true) {
+            return Err(StudyError::Merge(format!("{}: point {} is recorded twice", dir.display(), record.index)));
+        }
+    }
+    if r.records.len() != owned {
+        return Err(StudyError::Merge(format!(
+            "{}: shard {shard} has recorded {} of its {owned} points; run it to the end first (`rubsim study \
+             SPEC --out {} --shard {shard}`)",
+            dir.display(),
+            r.records.len(),
+            dir.display()
+        )));
+    }
+    Ok(())
+}
+
+/// Joins the shards' results into the study's: refuses shards of different studies or study
+/// texts, of different shard counts, a shard twice or one missing, a shard that has not recorded
+/// every point it owns, and a record outside its shard's `points/`. Each record's directory is
+/// prefixed with the directory of its shard, where its run stays.
 pub fn merge(dirs: &[PathBuf]) -> Result<StudyResults, StudyError> {
     let mut parts = Vec::new();
     for dir in dirs {
         let mut r = StudyResults::read(dir)?;
+        check_records(dir, &r)?;
         for record in &mut r.records {
             record.dir = dir.join(&record.dir);
         }
@@ -86,6 +122,8 @@ pub fn merge(dirs: &[PathBuf]) -> Result<StudyResults, StudyError> {
     let Some((first_dir, first)) = parts.first() else {
         return Err(StudyError::Merge("give the shards' directories".into()));
     };
+    // The first shard's text is the study's, checked as a loaded study is.
+    first.spec()?;
     let count = first.shard.map_or(1, |s| s.count);
     let mut seen = vec![None; count];
     for (dir, r) in &parts {
@@ -111,6 +149,14 @@ pub fn merge(dirs: &[PathBuf]) -> Result<StudyResults, StudyError> {
         if let Some(other) = seen[shard.index].replace(dir) {
             return Err(StudyError::Merge(format!("{} and {} are both shard {shard}", other.display(), dir.display())));
         }
+    }
+    // The same study, so the same text: an edit leaves the fingerprint as it was.
+    if let Some((dir, _)) = parts.iter().find(|(_, r)| r.spec_text != first.spec_text) {
+        return Err(StudyError::Merge(format!(
+            "{}: its study.json holds another study text than {}'s (same fingerprint, edited text)",
+            dir.display(),
+            first_dir.display()
+        )));
     }
     if let Some(missing) = seen.iter().position(Option::is_none) {
         return Err(StudyError::Merge(format!("shard {missing}/{count} is missing")));
