@@ -463,3 +463,23 @@ fn every_shipped_study_is_checked_before_it_is_run() {
         assert!(!plan.points.is_empty(), "{}", file.display());
     }
 }
+
+/// Issue 31, item 8: a study's `points/` replaced by a link to a directory outside it. Resume
+/// deleted and refilled the points through the link; now it refuses (exit 2) and leaves both
+/// directories as they were.
+#[test]
+fn resume_does_not_follow_a_linked_points_directory() {
+    let dir = temp_dir("study", "linked");
+    let spec = write_study(&dir, "");
+    let out = dir.join("out");
+    ok(&study(&[spec.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"], &[]));
+    let elsewhere = dir.join("elsewhere");
+    std::fs::rename(out.join("points"), &elsewhere).unwrap();
+    std::os::unix::fs::symlink(&elsewhere, out.join("points")).unwrap();
+    std::fs::remove_file(elsewhere.join("0001/outcome.json")).unwrap();
+    std::fs::write(elsewhere.join("0001/marker.txt"), "not the study's").unwrap();
+    let o = study(&[spec.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"], &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("is not a directory of this study (a link"), "{}", stderr(&o));
+    assert!(elsewhere.join("0001/marker.txt").is_file(), "the linked directory was emptied");
+}

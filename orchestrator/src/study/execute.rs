@@ -132,6 +132,18 @@ pub(super) fn claim(out: &Path, identity: &Identity, force: bool) -> Result<(), 
             remove(entry)?;
         }
     }
+    // Resume removes and refills points: never through a link to somewhere we did not create.
+    let points = out.join("points");
+    if points.symlink_metadata().is_ok_and(|m| !m.is_dir()) {
+        return Err(StudyError::OutDir {
+            dir: out.display().to_string(),
+            message: format!(
+                "{} is not a directory of this study (a link, or a file); a study keeps its points in its own \
+                 directory: remove it, or give --force",
+                points.display()
+            ),
+        });
+    }
     plant::files::write_json(&plan, identity).map_err(io(&plan))
 }
 
