@@ -241,3 +241,48 @@ fn every_hostile_input_exits_2_naming_what_is_wrong_without_a_panic() {
     eprintln!("{} hostile cases, {} not refused as they should be", cases.len(), failures.len());
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// Issue 31, items 10 and 11: an output path never names an input of the command, a record of
+/// a run or a device; an input that is a FIFO or a device is refused before it is read (a FIFO
+/// blocked, /dev/zero read until memory ran out); replaying a controller from a passive log is
+/// bad input. Each exits 2, names what is wrong, and the run's log is whole afterwards.
+#[test]
+fn outputs_never_replace_inputs_and_inputs_are_regular_files() {
+    let dir = support::temp_dir("hostile", "outputs");
+    let run = recorded(&dir);
+    let log = run.join("sync.log");
+    let before = std::fs::read(&log).unwrap();
+    let other = dir.join("other");
+    let mut args = vec!["run", PASSIVE, "--out", other.to_str().unwrap(), "--set", "ring.mount_stiffness=1e5"];
+    args.extend_from_slice(&SHORT);
+    let o = rubsim(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let fifo = dir.join("fifo.toml");
+    assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let (log, run, other, fifo) =
+        (log.to_str().unwrap(), run.to_str().unwrap(), other.to_str().unwrap(), fifo.to_str().unwrap());
+    let out = dir.join("out").display().to_string();
+    let controller = bin("rubsim-controller").display().to_string();
+    let cases = [
+        case("log onto its own log", &["log", log, "--csv", "--out", log], &["--out", "is an input of this command"]),
+        case("compare onto a run's log", &["compare", run, other, "--json", log], &["is the `sync.log` of a run"]),
+        case("compare onto a device", &["compare", run, other, "--json", "/dev/null"], &["not a regular file"]),
+        case("fmu onto a device", &["fmu", PASSIVE, "--out", "/dev/full"], &["/dev/full", "not a regular file"]),
+        case("a FIFO as scenario", &["check", fifo], &[fifo, "not a regular file"]),
+        case("a device as scenario", &["check", "/dev/zero"], &["/dev/zero", "not a regular file"]),
+        case("a FIFO as study", &["study", fifo, "--out", &out], &[fifo, "not a regular file"]),
+        case("controller replay of a passive log", &["replay", log, "--in-process"], &["passive run", "--plant"]),
+        case("binary replay of a passive log", &["replay", log, "--controller", &controller], &["passive run"]),
+    ];
+    let mut failures = Vec::new();
+    for c in &cases {
+        let args: Vec<&str> = c.args.iter().map(String::as_str).collect();
+        let o = rubsim(&args);
+        let e = stderr(&o);
+        if o.status.code() != Some(2) || e.contains("panicked") || !c.needles.iter().all(|n| e.contains(n.as_str())) {
+            failures.push(format!("{} ({:?}): exit {:?}, {e}", c.name, c.args, o.status.code()));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    assert_eq!(std::fs::read(log).unwrap(), before, "the run's sync.log was changed");
+}

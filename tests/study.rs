@@ -285,6 +285,22 @@ fn slurm_array_shards_merge_into_the_unsharded_table() {
     let o = tampered("index", &|r| r["shard"]["index"] = 5.into());
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("shard 5/2: the index must be below the count"), "{}", stderr(&o));
+    // Issue 31, item 10: the merge's output is never one of its shards (with --force it deleted
+    // that shard's runs).
+    let o = study(
+        &[
+            "merge",
+            shards[0].to_str().unwrap(),
+            shards[1].to_str().unwrap(),
+            "--out",
+            shards[0].to_str().unwrap(),
+            "--force",
+        ],
+        &[],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("is an input of this command"), "{}", stderr(&o));
+    assert!(shards[0].join("points").is_dir(), "the shard's runs were deleted");
     // Issue 31, item 6: a shard without its records, with an edited study text, or with a
     // record outside its points/ was merged (exit 0, "12 of 24 points"; the edit unseen; `/etc`
     // kept).

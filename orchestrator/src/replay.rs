@@ -88,7 +88,7 @@ pub fn recorded_scenario(log: &Path) -> anyhow::Result<(PathBuf, LogReader<BufRe
     let file = File::open(log).with_context(|| format!("cannot open {}", log.display()))?;
     let reader = LogReader::new(BufReader::new(file)).with_context(|| format!("{}", log.display()))?;
     let scenario_path: PathBuf = log.with_file_name("scenario.toml");
-    let text = std::fs::read_to_string(&scenario_path)
+    let text = plant::files::read_text(&scenario_path)
         .with_context(|| format!("cannot read the log's scenario {}", scenario_path.display()))?;
     if scenario_hash(&text) != reader.header.scenario_hash {
         anyhow::bail!(

@@ -20,6 +20,8 @@ pub struct Args {
 /// Prints the comparison and writes it as JSON.
 pub fn run(args: Args) -> Result<(), Failure> {
     let json = args.json.unwrap_or_else(|| args.dirs[args.dirs.len() - 1].join("comparison.json"));
+    let inputs: Vec<&std::path::Path> = args.dirs.iter().map(PathBuf::as_path).collect();
+    plant::files::check_output_file("--json", &json, &inputs).map_err(Failure::input)?;
     // The directories are the user's input: a missing, failed or foreign run is bad input.
     let columns = Column::read_all(&args.dirs).map_err(Failure::input)?;
     let comparison = compare(&columns);

@@ -21,6 +21,7 @@ pub struct Args {
 /// Writes the archive.
 pub fn run(args: Args) -> Result<(), Failure> {
     let s = args.scenario.load()?;
+    plant::files::check_output_file("--out", &args.out, &[&args.scenario.scenario]).map_err(Failure::input)?;
     write_fmu(&s, &setup::resolved(&s)?.to_toml(), &built_library()?, &args.out)?;
     println!("-> {}", args.out.display());
     Ok(())

@@ -24,6 +24,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     check_log(&args.log)?;
     match args.out {
         Some(path) => {
+            plant::files::check_output_file("--out", &path, &[&args.log]).map_err(Failure::input)?;
             let file =
                 std::fs::File::create(&path).map_err(|e| Failure::Input(format!("--out {}: {e}", path.display())))?;
             export_csv(&args.log, &mut std::io::BufWriter::new(file))?;

@@ -44,6 +44,9 @@ pub fn run(args: Args) -> Result<(), Failure> {
     if !(args.max_rpm.is_finite() && args.max_rpm > 0.0) {
         return Err(Failure::Input(format!("--max-rpm = {}: must be a finite number > 0", args.max_rpm)));
     }
+    if let Some(path) = &args.plot {
+        plant::files::check_output_file("--plot", path, &[&args.scenario.scenario]).map_err(Failure::input)?;
+    }
     print(&s, &speeds, args.max_hz, args.json)?;
     if let Some(path) = args.plot {
         let range = CampbellRange { max_rpm: args.max_rpm, ..CampbellRange::default() };

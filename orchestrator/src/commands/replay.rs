@@ -32,19 +32,26 @@ pub fn run(args: Args) -> Result<(), Failure> {
     check_log(&args.log)?;
     // The log's scenario and the overrides are input: refused before anything runs.
     let (scenario_path, _) = recorded_scenario(&args.log).map_err(|e| Failure::Input(format!("{e:#}")))?;
-    setup::load(&scenario_path, &args.overrides)?;
-    let report = match (args.plant, args.in_process, &args.controller) {
-        (true, _, _) => replay_plant(&args.log, &args.overrides)?,
-        (false, true, _) => replay_controller_library(&args.log, &args.overrides)?,
-        (false, false, Some(b)) => {
-            check_executable("--controller", b)?;
-            replay_controller_binary(&args.log, b, &args.overrides)?
-        }
+    let s = setup::load(&scenario_path, &args.overrides)?;
+    match (args.plant, args.in_process, &args.controller) {
         (false, false, None) => {
             return Err(Failure::Input(
                 "say what to replay: --plant, --in-process (the controller library) or --controller PATH".into(),
             ))
         }
+        (false, false, Some(b)) => check_executable("--controller", b)?,
+        _ => {}
+    }
+    if !args.plant && setup::controller_config(&s)?.is_none() {
+        return Err(Failure::Input(format!(
+            "{}: the log's scenario has no controller (a passive run); replay it with --plant",
+            args.log.display()
+        )));
+    }
+    let report = match (args.plant, &args.controller) {
+        (true, _) => replay_plant(&args.log, &args.overrides)?,
+        (false, Some(b)) => replay_controller_binary(&args.log, b, &args.overrides)?,
+        (false, None) => replay_controller_library(&args.log, &args.overrides)?,
     };
     crate::replay::report(if args.plant { "plant" } else { "controller" }, &report)?;
     Ok(())

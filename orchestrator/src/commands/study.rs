@@ -183,6 +183,8 @@ pub fn run(args: Args) -> Result<(), Failure> {
 
 /// `rubsim study merge DIR… --out DIR`: the shards' results joined, checked as a loaded study is.
 fn merge(dirs: &[PathBuf], out: &std::path::Path, force: bool) -> Result<(), Failure> {
+    let inputs: Vec<&std::path::Path> = dirs.iter().map(PathBuf::as_path).collect();
+    plant::files::check_output_dir("--out", out, &inputs).map_err(Failure::input)?;
     let merged = study::merge(dirs)?;
     let _claim = rundir::claim(out, force).map_err(Failure::input)?;
     let table = write_results(out, &merged)?;

@@ -266,7 +266,7 @@ pub struct Figures {
 pub fn read(path: &Path) -> Result<(Spec, String), StudyError> {
     let origin = path.display().to_string();
     let text =
-        std::fs::read_to_string(path).map_err(|e| StudyError::Io { path: origin.clone(), message: e.to_string() })?;
+        plant::files::read_text(path).map_err(|e| StudyError::Io { path: origin.clone(), message: e.to_string() })?;
     let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
         let mut message = e.message().to_string();
         if let Some(span) = e.span() {

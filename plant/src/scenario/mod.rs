@@ -546,7 +546,7 @@ impl Scenario {
     /// least which experiment it is (`mode`): an empty file is a mistake, not the reference rig.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self, ScenarioError> {
         let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path)
+        let text = crate::files::read_text(path)
             .map_err(|e| ScenarioError::Io { path: origin.clone(), message: e.to_string() })?;
         Self::from_file_text(&text, &origin, overrides)
     }
