@@ -172,6 +172,11 @@ pub struct Outputs {
     pub largest_deflection: f64,
 }
 
+/// The most plant steps one communication step may take: 100 s of the plant at ΔtS = 1e-5 s,
+/// minutes of computing. A larger step is a mistake of the master (a step of 1e300 s counted
+/// 2⁶⁴ − 1 steps and never returned), refused before the plant is touched.
+pub const MAX_STEPS: u64 = 10_000_000;
+
 /// A running plant: the rig, its clock in whole plant steps, and the command rule of its mode.
 #[derive(Debug)]
 pub struct Session {
@@ -287,8 +292,20 @@ impl Session {
         Ok(self.outputs(step.contact_impulse / h))
     }
 
-    /// The number of plant steps in `h`, which must be a whole multiple of ΔtS.
+    /// The number of plant steps in `h`, which must be a whole multiple of ΔtS and at most
+    /// [`MAX_STEPS`] of them.
     fn whole_steps(&self, h: f64) -> Result<u64, FmuError> {
+        if h.is_finite() && h / self.dt_plant > MAX_STEPS as f64 {
+            return Err(FmuError::Invalid {
+                name: "communicationStepSize",
+                value: h.to_string(),
+                rule: format!(
+                    "must be at most {MAX_STEPS} plant steps ({} s at timing.dt_plant = {} s)",
+                    MAX_STEPS as f64 * self.dt_plant,
+                    self.dt_plant
+                ),
+            });
+        }
         whole_steps(h, self.dt_plant).ok_or_else(|| FmuError::Invalid {
             name: "communicationStepSize",
             value: h.to_string(),
@@ -355,6 +372,9 @@ mod tests {
         let mut session = Session::start(&active(), NO_OVERRIDES, 0.0).unwrap();
         let e = session.step(0.0, 1.5e-5, [0.0; 2], NO_OVERRIDES).unwrap_err().to_string();
         assert!(e.starts_with("communicationStepSize = 0.000015: must be a whole multiple"), "{e}");
+        // A step of 1e300 s counted 2⁶⁴ − 1 plant steps and never returned (issue 31, item 9).
+        let e = session.step(0.0, 1e300, [0.0; 2], NO_OVERRIDES).unwrap_err().to_string();
+        assert!(e.contains("communicationStepSize = ") && e.contains("must be at most 10000000 plant steps"), "{e}");
         let e = session.step(0.0, 1e-4, [1.5, 0.0], NO_OVERRIDES).unwrap_err().to_string();
         assert_eq!(e, "current_x = 1.5: must be finite with |i| ≤ 1 A (actuator.bias_current)");
         let e = session.step(1e-4, 1e-4, [0.0; 2], NO_OVERRIDES).unwrap_err().to_string();
