@@ -407,3 +407,20 @@ fn sigkill_of_the_orchestrator_leaves_no_orphan() {
     assert_eq!(summary(&dir), s, "the killed run's processes wrote into the new run");
     assert_eq!(s["mode"], "passive");
 }
+
+/// Issue 31, item 7: `replay --controller` with a controller that starts a child holding
+/// stderr and exits at once. Replay waited out its 10 s connect timeout, killed only its direct
+/// child, and the child kept the caller's pipe open for 60 s. Now the early end is reported at
+/// once and the controller's whole process group is killed.
+#[test]
+fn replay_reports_a_controller_that_ends_at_once_and_leaves_no_child() {
+    let dir = temp_dir("replay-early");
+    let out = dir.join("run");
+    let o = rubsim(&run_args(ACTIVE, &out, &SHORT));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let controller = script(&dir, "controller.sh", "sleep 100031 >&2 &\nexit 0");
+    let o = rubsim(&["replay", out.join("sync.log").to_str().unwrap(), "--controller", controller.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("ended (exit status: 0) before it connected"), "{}", stderr(&o));
+    assert!(processes("sleep 100031").is_empty(), "the controller's child outlived the replay");
+}

@@ -168,18 +168,31 @@ pub fn replay_controller_binary(log: &Path, binary: &Path, overrides: &[String])
     let prefix = crate::cosim::run_prefix();
     let params = std::env::temp_dir().join(format!("{prefix}-controller.toml"));
     std::fs::write(&params, controller::ControllerFile { periods: s.periods(), config }.to_toml())?;
+    use std::os::unix::process::CommandExt;
+    // A group of its own: whatever the controller starts ends with it.
     let mut child = std::process::Command::new(binary)
         .args(["--service", &prefix, "--params", &params.display().to_string(), "--wait", "hybrid"])
         .stdin(std::process::Stdio::null())
         .stdout(std::process::Stdio::null())
+        .process_group(0)
         .spawn()
         .with_context(|| format!("cannot start {}", binary.display()))?;
+    let group = child.id();
     let result = (|| {
-        let endpoint = PlantEndpoint::connect(
+        // A controller that ends before it greets is reported at once, not after the timeout.
+        let alive = || match child.try_wait() {
+            Ok(Some(status)) => Err(protocol::ipc::IpcError::Handshake(format!(
+                "the controller {} ended ({status}) before it connected",
+                binary.display()
+            ))),
+            _ => Ok(()),
+        };
+        let endpoint = PlantEndpoint::connect_while(
             &prefix,
             WaitMode::Hybrid,
             Timeouts::default(),
             &Hello::new(config.dt, s.periods()),
+            alive,
         )?;
         replay(log, overrides, |_, record| {
             endpoint.send(record.frame)?;
@@ -187,7 +200,10 @@ pub fn replay_controller_binary(log: &Path, binary: &Path, overrides: &[String])
             Ok(compare_command(record, &command))
         })
     })();
-    let _ = child.kill();
+    // SAFETY: killpg(2) on the group our own child leads has no memory effects.
+    unsafe {
+        libc::killpg(group as libc::pid_t, libc::SIGKILL);
+    }
     let _ = child.wait();
     let _ = std::fs::remove_file(&params);
     let _ = protocol::ipc::cleanup_dead_nodes();

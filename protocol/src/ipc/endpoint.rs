@@ -140,7 +140,13 @@ fn pubsub<T: std::fmt::Debug + ZeroCopySend + Copy + 'static>(
 impl<Tx: std::fmt::Debug + ZeroCopySend + Copy + 'static, Rx: std::fmt::Debug + ZeroCopySend + Copy + 'static>
     Endpoint<Tx, Rx>
 {
-    fn open(prefix: &str, is_plant: bool, mode: WaitMode, timeouts: Timeouts) -> Result<Self, IpcError> {
+    fn open(
+        prefix: &str,
+        is_plant: bool,
+        mode: WaitMode,
+        timeouts: Timeouts,
+        alive: &mut dyn FnMut() -> Result<(), IpcError>,
+    ) -> Result<Self, IpcError> {
         set_log_level_from_env_or(LogLevel::Error);
         let (own, peer_name) = if is_plant { ("plant", "controller") } else { ("controller", "plant") };
         let node = NodeBuilder::new()
@@ -210,6 +216,7 @@ impl<Tx: std::fmt::Debug + ZeroCopySend + Copy + 'static, Rx: std::fmt::Debug + 
             if started.elapsed() > timeouts.connect {
                 return Err(IpcError::NoPeer { peer: peer_name, waited_s: started.elapsed().as_secs_f64() });
             }
+            alive()?;
             node.wait(Duration::from_millis(1)).map_err(|_| IpcError::Terminated)?;
         };
         let last_signal_poll = std::cell::Cell::new(Instant::now());
@@ -437,7 +444,19 @@ impl<Tx: std::fmt::Debug + ZeroCopySend + Copy + 'static, Rx: std::fmt::Debug + 
 impl PlantEndpoint {
     /// Connects as the plant and checks the controller's [`Hello`] against `expected`.
     pub fn connect(prefix: &str, mode: WaitMode, timeouts: Timeouts, expected: &Hello) -> Result<Self, IpcError> {
-        let mut endpoint = Self::open(prefix, true, mode, timeouts)?;
+        Self::connect_while(prefix, mode, timeouts, expected, || Ok(()))
+    }
+
+    /// [`Self::connect`], giving up as soon as `alive` fails: a supervisor that started the
+    /// controller need not wait out the timeout for one that has already ended.
+    pub fn connect_while(
+        prefix: &str,
+        mode: WaitMode,
+        timeouts: Timeouts,
+        expected: &Hello,
+        mut alive: impl FnMut() -> Result<(), IpcError>,
+    ) -> Result<Self, IpcError> {
+        let mut endpoint = Self::open(prefix, true, mode, timeouts, &mut alive)?;
         let HelloPort::Receive(subscriber) = &endpoint.hello else { unreachable!("the plant receives the greeting") };
         let started = Instant::now();
         loop {
@@ -451,6 +470,7 @@ impl PlantEndpoint {
                 return Err(IpcError::Handshake(format!("no greeting from the controller within {waited:.1} s")));
             }
             endpoint.check_peer(0)?;
+            alive()?;
             endpoint.node.wait(Duration::from_millis(1)).map_err(|_| IpcError::Terminated)?;
         }
     }
@@ -460,7 +480,7 @@ impl ControllerEndpoint {
     /// Connects as a controller and greets the plant, stating how long its waits poll
     /// ([`WaitMode::polls_after_send_ns`]): its receives take their first look after its sends.
     pub fn connect(prefix: &str, mode: WaitMode, timeouts: Timeouts, hello: &Hello) -> Result<Self, IpcError> {
-        let endpoint = Self::open(prefix, false, mode, timeouts)?;
+        let endpoint = Self::open(prefix, false, mode, timeouts, &mut || Ok(()))?;
         let HelloPort::Send(publisher) = &endpoint.hello else { unreachable!("a controller sends the greeting") };
         let hello = Hello { polls_after_send_ns: mode.polls_after_send_ns(), ..*hello };
         publisher.send_copy(hello).map_err(transport)?;
