@@ -297,8 +297,13 @@ impl<R: Read> LogReader<R> {
         if stored != computed {
             return Err(LogError::Checksum { index, offset, stored, computed });
         }
-        let value =
-            postcard::from_bytes(data).map_err(|e| LogError::Decode { index, offset, message: e.to_string() })?;
+        let (value, rest) =
+            postcard::take_from_bytes(data).map_err(|e| LogError::Decode { index, offset, message: e.to_string() })?;
+        // A frame is one value: bytes after it are not ours, however well their checksum agrees.
+        if !rest.is_empty() {
+            let message = format!("{} bytes after the value", rest.len());
+            return Err(LogError::Decode { index, offset, message });
+        }
         self.offset += 8 + length as u64;
         self.index += 1;
         Ok(Some(value))
@@ -468,6 +473,28 @@ mod tests {
         w.append(&record(0)).unwrap();
         let (_, error) = read_all(&w.into_inner());
         assert!(matches!(error, Some(LogError::BadEnd { .. })), "{error:?}");
+    }
+
+    /// A record with bytes appended and its length and checksum made to match (issue 31, item
+    /// 11) was read as the record: now it is a decode error at its frame.
+    #[test]
+    fn trailing_bytes_in_a_frame_are_refused_whatever_its_checksum() {
+        let bytes = log(10);
+        let f = frames(&bytes);
+        let record = f[5].clone();
+        let mut data = bytes[record.start + 4..record.end - 4].to_vec();
+        data.extend_from_slice(&[0xAB, 0xCD]);
+        let mut crafted = bytes[..record.start].to_vec();
+        crafted.extend_from_slice(&(data.len() as u32).to_le_bytes());
+        crafted.extend_from_slice(&data);
+        crafted.extend_from_slice(&crc32fast::hash(&data).to_le_bytes());
+        crafted.extend_from_slice(&bytes[record.end..]);
+        let (records, error) = read_all(&crafted);
+        assert_eq!(records.len(), 4);
+        assert!(
+            matches!(&error, Some(LogError::Decode { index: 5, message, .. }) if message == "2 bytes after the value"),
+            "{error:?}"
+        );
     }
 
     #[test]
