@@ -117,10 +117,13 @@ def test_a_controller_that_stops_answering_is_reported_after_the_peer_timeout(tm
     print(f"a hung Python controller: the run ended after {time.monotonic() - started:.1f} s")
     assert o.returncode == 1, o.stderr
     e = o.stderr
-    assert (
+    # The message quotes the silence it measured: at least the 1 s timeout, more on a busy machine.
+    silence = re.search(
         f"the plant process exited with code 1 after {K} periods: rubsim-plant: controller: "
-        f"the controller process sent nothing for 1.0 s (while waiting for period k = {K}): it hangs" in e
-    ), e
+        rf"the controller process sent nothing for (\d+\.\d) s \(while waiting for period k = {K}\): it hangs",
+        e,
+    )
+    assert silence and float(silence.group(1)) >= 1.0, e
     assert "the controller process did not end within 2.0 s and was killed" in e, e
     assert verified_records(out) == K
     assert pids(f"hangs.py.*{out}") == [], "the hung controller outlived the run"
