@@ -193,6 +193,8 @@ pub struct Session {
     current_limit: Option<f64>,
     /// The parameters the session was built with (fixed: later changes are refused).
     overrides: Overrides,
+    /// F_k of the last step that took plant steps [N]: what a step of none reports.
+    last_contact_force: f64,
 }
 
 impl Session {
@@ -220,6 +222,7 @@ impl Session {
             start_time,
             current_limit,
             overrides,
+            last_contact_force: 0.0,
         })
     }
 
@@ -246,8 +249,11 @@ impl Session {
     /// start (zero-order hold, `rig.apply` then the plant steps, as `run_closed_loop` does per
     /// controller period). Fails before touching the plant if `t`, `h`, the parameters or the
     /// currents break their rules.
+    ///
+    /// A step shorter than half a plant step (a master's last step to its stop time, 5.3e-12 s
+    /// in OMSimulator) takes no plant step: the state, the time and F_k stay as they were.
     pub fn step(&mut self, t: f64, h: f64, current: [f64; 2], now: Overrides) -> Result<Outputs, FmuError> {
-        let n = self.whole_steps(h)?;
+        let n = if h > 0.0 && h < 0.5 * self.dt_plant { 0 } else { self.whole_steps(h)? };
         let own = self.time();
         if !(t - own).abs().le(&(TIME_TOLERANCE * own.abs().max(h))) {
             return Err(FmuError::Invalid {
@@ -282,6 +288,9 @@ impl Session {
                 }
             }
         }
+        if n == 0 {
+            return Ok(self.outputs(self.last_contact_force));
+        }
         let k = self.steps / self.steps_per_period;
         self.rig.apply(&ActuatorCommand { k, current_x: current[0], current_y: current[1], phase: 0 });
         let step = self.rig.step_many(n).map_err(|e| FmuError::Step {
@@ -289,7 +298,11 @@ impl Session {
             message: e.to_string(),
         })?;
         self.steps += n;
-        Ok(self.outputs(step.contact_impulse / h))
+        // The mean force over the steps taken, not over the h the master passed (which may be
+        // a period off by rounding): over a controller period it is `rubsim run`'s F_k.
+        let span = if n == self.steps_per_period { self.rig.dt_controller() } else { n as f64 * self.dt_plant };
+        self.last_contact_force = step.contact_impulse / span;
+        Ok(self.outputs(self.last_contact_force))
     }
 
     /// The number of plant steps in `h`, which must be a whole multiple of ΔtS and at most
@@ -365,6 +378,37 @@ mod tests {
             assert_eq!(out.contact_force.to_bits(), (period.contact_impulse / dt).to_bits());
             assert_eq!(out.largest_deflection.to_bits(), rig.largest_deflection().to_bits());
         }
+    }
+
+    /// A master's h a rounding off ΔtC (FMPy's `next − time`) gives `rubsim run`'s F_k to the
+    /// bit, and a last step shorter than ΔtS takes no plant step (issue 32, item 6).
+    #[test]
+    fn the_contact_force_is_over_the_steps_taken_and_a_short_last_step_takes_none() {
+        let s = Scenario::load(
+            Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/active-500rpm.toml")),
+            &["unbalance.t_on=0.0".into()],
+        )
+        .unwrap();
+        let mut rig = Rig::from_scenario(&s).unwrap();
+        let overrides = Overrides { unbalance_t_on: 0.0, ..NO_OVERRIDES };
+        let mut session = Session::start(&active(), overrides, 0.0).unwrap();
+        let dt = s.timing.dt_controller;
+        let mut t = 0.0;
+        let (mut forces, mut previous) = (0, 0.0);
+        for k in 0..300u64 {
+            rig.apply(&ActuatorCommand { k, ..Default::default() });
+            let period = rig.step_period().unwrap();
+            let next = (k + 1) as f64 * dt;
+            let out = session.step(t, next - t, [0.0; 2], overrides).unwrap();
+            assert_eq!(out.contact_force.to_bits(), (period.contact_impulse / dt).to_bits(), "k = {k}");
+            forces += usize::from(out.contact_force > 0.0);
+            (t, previous) = (next, out.contact_force);
+        }
+        assert!(forces > 0, "the rotor touched the ring in 30 ms");
+        let before = session.time();
+        let last = session.step(t, 5.3e-12, [0.0; 2], overrides).unwrap();
+        assert_eq!(session.time().to_bits(), before.to_bits());
+        assert_eq!(last.contact_force.to_bits(), previous.to_bits(), "F_k held over a step of no plant step");
     }
 
     #[test]
