@@ -182,6 +182,12 @@ def run(factory: Callable[[types.SimpleNamespace], Controller], argv: Optional[l
         command = step(frame)
         if type(command) is not ActuatorCommand:
             raise TypeError(f"step() returned {type(command).__name__}, not an ActuatorCommand")
+        # NaN or ±∞ never reach the plant: a clip would have turned NaN into +i0 unseen.
+        if not (math.isfinite(command.current_x) and math.isfinite(command.current_y)):
+            raise ValueError(
+                f"step() returned current_x = {command.current_x}, current_y = {command.current_y}: "
+                "the currents must be finite"
+            )
         return command
 
     try:

@@ -71,7 +71,9 @@ def test_a_step_that_raises_fails_the_run_naming_the_controller_and_the_period(t
                 command.current_x = float("nan")
             return command
             """,
-            f"the controller process sent a bad command at k = {K}: current_x = NaN (must be finite with |i| ≤ 1 A)",
+            # The Python base class refuses it before it is sent; the Rust controller's reaches
+            # the plant, which refuses it: the same period, records and files.
+            f"the controller's step failed at k = {K}: ValueError: step() returned current_x = nan",
         ),
         (
             "stale-k",
@@ -92,10 +94,13 @@ def test_a_bad_command_is_refused_as_the_rust_controllers_is(tmp_path, fault, ru
     python = run_active(python_out, controller=faulty_controller(tmp_path, f"{fault}.py", step_body))
     assert rust.returncode == python.returncode == 1, (rust.stderr, python.stderr)
     assert message in python.stderr, python.stderr
-    # Word for word the Rust controller's failure, but for the directory and the controller's name.
-    assert normalised(python.stderr, python_out, f"{fault}.py") == normalised(
-        rust.stderr, rust_out, "rubsim-controller"
-    )
+    if fault == "nan":
+        assert f"the controller process sent a bad command at k = {K}: current_x = NaN" in rust.stderr, rust.stderr
+    else:
+        # Word for word the Rust controller's failure, but for the directory and the controller's name.
+        assert normalised(python.stderr, python_out, f"{fault}.py") == normalised(
+            rust.stderr, rust_out, "rubsim-controller"
+        )
     assert verified_records(python_out) == verified_records(rust_out) == K
     for name in ("sync.log", "timeseries.csv"):
         assert (python_out / name).read_bytes() == (rust_out / name).read_bytes(), name
