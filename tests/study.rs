@@ -499,3 +499,24 @@ fn resume_does_not_follow_a_linked_points_directory() {
     assert!(stderr(&o).contains("is not a directory of this study (a link"), "{}", stderr(&o));
     assert!(elsewhere.join("0001/marker.txt").is_file(), "the linked directory was emptied");
 }
+
+/// `rubsim study DIR --best | head` panicked on the closed pipe (issue 32, item 7): a command
+/// that only prints now ends quietly by SIGPIPE, as other Unix tools do.
+#[test]
+fn best_into_a_closed_pipe_ends_quietly() {
+    let dir = temp_dir("study", "pipe");
+    let spec = write_study(&dir, "");
+    let out = dir.join("out");
+    ok(&study(&[spec.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"], &[]));
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rubsim"))
+        .args(["study", out.to_str().unwrap(), "--best"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = watchdog(child, Duration::from_secs(60));
+    use std::os::unix::process::ExitStatusExt;
+    assert_eq!(o.status.signal(), Some(libc::SIGPIPE), "{:?}: {}", o.status, stderr(&o));
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+}

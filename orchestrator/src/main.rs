@@ -53,8 +53,28 @@ enum Command {
     ProtocolLayouts,
 }
 
+/// The default action of SIGPIPE, ending the process quietly as other Unix tools do when their
+/// reader goes (`rubsim study DIR --best | head`): Rust ignores it, and the next print then
+/// panics. Only for the commands that just print; a run keeps writing its records.
+fn quiet_on_a_closed_pipe() {
+    // SAFETY: signal(2) restores a default disposition; no handler of ours is involved.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() -> ExitCode {
-    let outcome = match Cli::parse().command {
+    let command = Cli::parse().command;
+    let prints_only = match &command {
+        Command::Compare(_) | Command::Log(_) | Command::Check(_) | Command::Modes(_) => true,
+        Command::ProtocolLayouts => true,
+        Command::Study(args) => args.best_only(),
+        _ => false,
+    };
+    if prints_only {
+        quiet_on_a_closed_pipe();
+    }
+    let outcome = match command {
         Command::Run(args) => commands::run::run(args),
         Command::Paper(args) => commands::paper::run(args),
         Command::Compare(args) => commands::compare::run(args),

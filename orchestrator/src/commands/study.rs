@@ -72,6 +72,13 @@ enum StudyCommand {
     },
 }
 
+impl Args {
+    /// Whether the command only prints a finished study's best designs.
+    pub fn best_only(&self) -> bool {
+        self.command.is_none() && self.best
+    }
+}
+
 /// Runs `rubsim study`.
 pub fn run(args: Args) -> Result<(), Failure> {
     if let Some(StudyCommand::Merge { dirs, out, force }) = args.command {

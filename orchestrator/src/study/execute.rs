@@ -113,11 +113,10 @@ pub(super) fn claim(out: &Path, identity: &Identity, force: bool) -> Result<(), 
     let same = earlier.as_ref() == Some(identity);
     if !same && !entries.is_empty() && !force {
         let what = match &earlier {
-            Some(e) if e.fingerprint == identity.fingerprint => format!(
-                "holds shard {:?} of this study, not {:?}",
-                e.shard.map(|s| s.to_string()),
-                identity.shard.map(|s| s.to_string())
-            ),
+            Some(e) if e.fingerprint == identity.fingerprint => {
+                let slice = |s: Option<Shard>| s.map_or("the whole study".to_string(), |s| format!("shard {s}"));
+                format!("holds {} of this study, not {}", slice(e.shard), slice(identity.shard))
+            }
             Some(e) => format!("holds another study (`{}`, fingerprint {})", e.name, e.fingerprint),
             None => "holds something that is not a study".into(),
         };
