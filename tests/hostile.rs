@@ -257,8 +257,18 @@ fn outputs_never_replace_inputs_and_inputs_are_regular_files() {
     args.extend_from_slice(&SHORT);
     let o = rubsim(&args);
     assert!(o.status.success(), "{}", stderr(&o));
+    let mkfifo = |path: &Path| assert!(std::process::Command::new("mkfifo").arg(path).status().unwrap().success());
     let fifo = dir.join("fifo.toml");
-    assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    mkfifo(&fifo);
+    // A run directory whose records are FIFOs: every reader of a record opened it and blocked,
+    // deaf to SIGTERM (the re-probe of issue 31).
+    let piped = dir.join("piped");
+    std::fs::create_dir_all(&piped).unwrap();
+    for name in ["sync.log", "summary.json", "study.json"] {
+        mkfifo(&piped.join(name));
+    }
+    let piped_log = piped.join("sync.log").display().to_string();
+    let piped_dir = piped.display().to_string();
     let (log, run, other, fifo) =
         (log.to_str().unwrap(), run.to_str().unwrap(), other.to_str().unwrap(), fifo.to_str().unwrap());
     let out = dir.join("out").display().to_string();
@@ -273,6 +283,15 @@ fn outputs_never_replace_inputs_and_inputs_are_regular_files() {
         case("a FIFO as study", &["study", fifo, "--out", &out], &[fifo, "not a regular file"]),
         case("controller replay of a passive log", &["replay", log, "--in-process"], &["passive run", "--plant"]),
         case("binary replay of a passive log", &["replay", log, "--controller", &controller], &["passive run"]),
+        case("a FIFO as log", &["log", &piped_log, "--csv"], &["not a regular file"]),
+        case("a FIFO as log to replay", &["replay", &piped_log, "--plant"], &["not a regular file"]),
+        case("a run whose summary is a FIFO", &["compare", run, &piped_dir], &["not a regular file"]),
+        case("a study whose study.json is a FIFO", &["study", &piped_dir, "--best"], &["not a regular file"]),
+        case(
+            "a shard whose study.json is a FIFO",
+            &["study", "merge", &piped_dir, "--out", &out],
+            &["not a regular file"],
+        ),
     ];
     let mut failures = Vec::new();
     for c in &cases {

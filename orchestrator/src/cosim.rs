@@ -197,17 +197,19 @@ impl Process {
     /// Waits up to `limit` for the process (not at all if it is stopped), then kills its group;
     /// never waits for its pipe to close: a child it left behind may hold it open.
     async fn end(mut self, limit: Duration) -> Ended {
-        let waited = if self.is_stopped() {
-            None
-        } else {
-            tokio::time::timeout(limit, self.child.wait()).await.ok().and_then(Result::ok)
-        };
+        let stopped = self.is_stopped();
+        let waited =
+            if stopped { None } else { tokio::time::timeout(limit, self.child.wait()).await.ok().and_then(Result::ok) };
         self.signal_group(libc::SIGKILL);
         let (status, code, ok) = match waited {
             Some(s) => (describe(&s), s.code(), s.success()),
             None => {
                 let _ = self.child.wait().await;
-                (format!("did not end within {:.1} s and was killed", limit.as_secs_f64()), None, false)
+                let why = match stopped {
+                    true => "was stopped (SIGSTOP) and was killed at once".to_string(),
+                    false => format!("did not end within {:.1} s and was killed", limit.as_secs_f64()),
+                };
+                (why, None, false)
             }
         };
         let _ = tokio::time::timeout(Duration::from_millis(500), &mut self.drain).await;

@@ -85,7 +85,7 @@ fn compare_command(record: &LogRecord, replayed: &ActuatorCommand) -> Option<Div
 /// The log's reader and the path of the scenario it was recorded with: `scenario.toml` beside
 /// it, checked against the header's hash.
 pub fn recorded_scenario(log: &Path) -> anyhow::Result<(PathBuf, LogReader<BufReader<File>>)> {
-    let file = File::open(log).with_context(|| format!("cannot open {}", log.display()))?;
+    let file = plant::files::open_regular(log).with_context(|| format!("cannot open {}", log.display()))?;
     let reader = LogReader::new(BufReader::new(file)).with_context(|| format!("{}", log.display()))?;
     let scenario_path: PathBuf = log.with_file_name("scenario.toml");
     let text = plant::files::read_text(&scenario_path)
@@ -238,7 +238,7 @@ pub fn report(what: &str, r: &ReplayReport) -> anyhow::Result<()> {
 
 /// `rubsim log LOG --csv`: every record as a CSV row, then an error if the log is damaged.
 pub fn export_csv(log: &Path, out: &mut dyn Write) -> anyhow::Result<()> {
-    let file = File::open(log).with_context(|| format!("cannot open {}", log.display()))?;
+    let file = plant::files::open_regular(log).with_context(|| format!("cannot open {}", log.display()))?;
     let mut reader = LogReader::new(BufReader::new(file)).with_context(|| format!("{}", log.display()))?;
     writeln!(
         out,

@@ -36,18 +36,34 @@ pub fn write_json(path: &Path, value: &impl Serialize) -> std::io::Result<()> {
 /// The largest text input read: a scenario, a study file [bytes] (16 MiB).
 pub const MAX_TEXT_INPUT: u64 = 16 << 20;
 
-/// Reads a text input whole: a regular file of at most [`MAX_TEXT_INPUT`] bytes. A FIFO would
-/// block and a device such as /dev/zero never end; the error names the path.
-pub fn read_text(path: &Path) -> std::io::Result<String> {
-    use std::io::Read;
-    let named = |message: String| std::io::Error::other(format!("{}: {message}", path.display()));
-    let metadata = std::fs::metadata(path).map_err(|e| std::io::Error::new(e.kind(), format!("{e}")))?;
+/// Opens a file to read that must be a regular file: opening a FIFO blocks (signals included)
+/// until a writer comes, and a device such as /dev/zero never ends. The error does not name
+/// the path: its caller does.
+pub fn open_regular(path: &Path) -> std::io::Result<File> {
+    let metadata = std::fs::metadata(path)?;
     if !metadata.is_file() {
         let what = if metadata.is_dir() { "a directory" } else { "not a regular file (a device, a FIFO or a socket)" };
-        return Err(named(format!("is {what}; give a file")));
+        return Err(std::io::Error::other(format!("is {what}; give a file")));
     }
+    File::open(path)
+}
+
+/// Reads a record of a run or a study whole (a summary, `study.json`, which grows with the
+/// study): a regular file ([`open_regular`]) of any size.
+pub fn read_regular(path: &Path) -> std::io::Result<String> {
+    use std::io::Read;
     let mut text = String::new();
-    File::open(path)?.take(MAX_TEXT_INPUT + 1).read_to_string(&mut text)?;
+    open_regular(path)?.read_to_string(&mut text)?;
+    Ok(text)
+}
+
+/// Reads a text input whole: a regular file ([`open_regular`]) of at most [`MAX_TEXT_INPUT`]
+/// bytes.
+pub fn read_text(path: &Path) -> std::io::Result<String> {
+    use std::io::Read;
+    let named = |message: String| std::io::Error::other(message);
+    let mut text = String::new();
+    open_regular(path)?.take(MAX_TEXT_INPUT + 1).read_to_string(&mut text)?;
     if text.len() as u64 > MAX_TEXT_INPUT {
         return Err(named(format!("is larger than {} MiB; a text input is at most that", MAX_TEXT_INPUT >> 20)));
     }
@@ -95,6 +111,14 @@ pub enum OutputError {
         /// The record's name.
         name: String,
     },
+    /// The output is a symbolic link (outputs are never written through one).
+    #[error("{flag} {path}: is a symbolic link; an output is never written through one")]
+    Link {
+        /// The flag that names it.
+        flag: String,
+        /// The path given.
+        path: String,
+    },
     /// The output exists and is not a regular file.
     #[error("{flag} {path}: is not a regular file (a directory, a device, a FIFO or a socket)")]
     NotAFile {
@@ -132,6 +156,9 @@ fn resolved(path: &Path) -> std::path::PathBuf {
 pub fn check_output_file(flag: &str, path: &Path, inputs: &[&Path]) -> Result<(), OutputError> {
     let (flag, shown) = (flag.to_string(), path.display().to_string());
     if let Ok(m) = std::fs::symlink_metadata(path) {
+        if m.file_type().is_symlink() {
+            return Err(OutputError::Link { flag, path: shown });
+        }
         if !m.is_file() {
             return Err(OutputError::NotAFile { flag, path: shown });
         }

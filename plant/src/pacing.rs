@@ -317,7 +317,7 @@ impl TimingRecorder {
 
 /// The rows of a `realtime.csv` as (t_k [s], lateness [s] or NaN when unseen, held).
 pub fn read_lateness(path: &Path) -> std::io::Result<Vec<(f64, f64, bool)>> {
-    let text = std::fs::read_to_string(path)?;
+    let text = crate::files::read_regular(path)?;
     let bad = |row: usize| {
         std::io::Error::new(
             std::io::ErrorKind::InvalidData,

@@ -123,10 +123,8 @@ pub fn check_executable(flag: &str, path: &Path) -> Result<(), Failure> {
 /// A file the user gave as a sync log: it must be one, of this protocol version (bad input, exit 2,
 /// otherwise); damage further in is the replay's or the export's to report.
 pub fn check_log(path: &Path) -> Result<(), Failure> {
-    let file = std::fs::File::open(path).map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
-    if !file.metadata().is_ok_and(|m| m.is_file()) {
-        return Err(Failure::Input(format!("{}: not a file", path.display())));
-    }
+    // Opened only if a regular file: a FIFO would block the open itself.
+    let file = plant::files::open_regular(path).map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
     protocol::sync_log::LogReader::new(std::io::BufReader::new(file))
         .map(|_| ())
         .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))

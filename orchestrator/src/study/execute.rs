@@ -108,7 +108,7 @@ fn remove(path: &Path) -> Result<(), StudyError> {
 /// afresh.
 pub(super) fn claim(out: &Path, identity: &Identity, force: bool) -> Result<(), StudyError> {
     let plan = out.join("plan.json");
-    let earlier: Option<Identity> = std::fs::read_to_string(&plan).ok().and_then(|t| serde_json::from_str(&t).ok());
+    let earlier: Option<Identity> = plant::files::read_regular(&plan).ok().and_then(|t| serde_json::from_str(&t).ok());
     let entries = crate::rundir::entries(out).map_err(io(out))?;
     let same = earlier.as_ref() == Some(identity);
     if !same && !entries.is_empty() && !force {
@@ -148,7 +148,7 @@ pub(super) fn claim(out: &Path, identity: &Identity, force: bool) -> Result<(), 
 
 /// The record of a point finished earlier, if its description is this one's.
 fn finished(dir: &Path, expected: &PointFile) -> Option<Outcome> {
-    let read = |name: &str| std::fs::read_to_string(dir.join(name)).ok();
+    let read = |name: &str| plant::files::read_regular(&dir.join(name)).ok();
     let point: PointFile = serde_json::from_str(&read("point.json")?).ok()?;
     let record: Outcome = serde_json::from_str(&read("outcome.json")?).ok()?;
     (point == *expected && record.index == expected.index).then_some(record)

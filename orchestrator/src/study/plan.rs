@@ -84,7 +84,7 @@ impl Plan {
             };
             // Canonical: the same study resumes whichever spelling of its path is given.
             let file = file.canonicalize().map_err(unreadable)?;
-            hasher.update(&std::fs::read(&file).map_err(unreadable)?);
+            hasher.update(plant::files::read_text(&file).map_err(unreadable)?.as_bytes());
             scenarios.push(file);
         }
         let loaded = points.iter().map(|p| load_point(&spec, &scenarios, p)).collect::<Result<Vec<_>, _>>()?;

@@ -52,7 +52,7 @@ impl StudyResults {
     pub fn read(dir: &Path) -> Result<Self, StudyError> {
         let path = dir.join("study.json");
         let io = |message: String| StudyError::Io { path: path.display().to_string(), message };
-        let text = std::fs::read_to_string(&path).map_err(|e| io(e.to_string()))?;
+        let text = plant::files::read_regular(&path).map_err(|e| io(e.to_string()))?;
         serde_json::from_str(&text).map_err(|e| io(format!("not a rubsim study.json: {e}")))
     }
 

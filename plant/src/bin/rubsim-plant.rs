@@ -218,7 +218,7 @@ fn main() -> ExitCode {
     };
     let mode = args.wait;
     // The resolved scenario, read once: parsed, and hashed into the log's header as it is.
-    let resolved = match std::fs::read_to_string(&args.scenario) {
+    let resolved = match rubsim_plant::files::read_text(&args.scenario) {
         Ok(t) => t,
         Err(e) => return fail(2, format!("{}: {e}", args.scenario.display())),
     };

@@ -171,7 +171,7 @@ impl Summary {
     /// Reads `dir/summary.json`.
     pub fn read(dir: &Path) -> std::io::Result<Self> {
         let path = dir.join("summary.json");
-        let text = std::fs::read_to_string(&path)?;
+        let text = crate::files::read_regular(&path)?;
         serde_json::from_str(&text).map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
     }
 }

@@ -112,7 +112,7 @@ pub fn read_timeseries(path: &Path) -> std::io::Result<Vec<Sample>> {
 /// The samples of a `timeseries.csv` one row at a time, as [`read_timeseries`] reads them, in
 /// memory of one row however long the run was.
 pub fn timeseries_rows(path: &Path) -> std::io::Result<impl Iterator<Item = std::io::Result<Sample>>> {
-    let mut input = std::io::BufReader::new(File::open(path)?);
+    let mut input = std::io::BufReader::new(crate::files::open_regular(path)?);
     let name = path.display().to_string();
     let bad = move |row: u64, what: &str| {
         std::io::Error::new(std::io::ErrorKind::InvalidData, format!("{name} row {row}: {what}"))
