@@ -498,6 +498,15 @@ fn resume_does_not_follow_a_linked_points_directory() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("is not a directory of this study (a link"), "{}", stderr(&o));
     assert!(elsewhere.join("0001/marker.txt").is_file(), "the linked directory was emptied");
+    // Nor a single point's directory: a finished point behind a link was kept as the study's.
+    std::fs::remove_file(out.join("points")).unwrap();
+    std::fs::rename(&elsewhere, out.join("points")).unwrap();
+    let moved = dir.join("moved-0002");
+    std::fs::rename(out.join("points/0002"), &moved).unwrap();
+    std::os::unix::fs::symlink(&moved, out.join("points/0002")).unwrap();
+    let o = study(&[spec.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"], &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("points/0002 is not a directory of this study"), "{}", stderr(&o));
 }
 
 /// `rubsim study DIR --best | head` panicked on the closed pipe (issue 32, item 7): a command

@@ -259,6 +259,16 @@ pub(super) fn run_plan(
             overrides: point.overrides.clone(),
         }
     };
+    // A point's directory is the study's own: a link there is not followed, to keep or to refill.
+    if let Some(&p) = owned.iter().find(|&&p| out.join(relative(p)).symlink_metadata().is_ok_and(|m| !m.is_dir())) {
+        return Err(StudyError::OutDir {
+            dir: out.display().to_string(),
+            message: format!(
+                "{} is not a directory of this study (a link, or a file): remove it, or give --force",
+                relative(p).display()
+            ),
+        });
+    }
     let mut records: Vec<Option<Outcome>> =
         owned.iter().map(|&p| finished(&out.join(relative(p)), &describe_point(p))).collect();
     let todo: Vec<usize> = owned.iter().zip(&records).filter(|(_, r)| r.is_none()).map(|(&p, _)| p).collect();
