@@ -280,7 +280,8 @@ fn a_killed_plant_is_named_and_its_records_are_summarised() {
         String::from_utf8_lossy(&o.stdout).lines().count() - 1
     };
     let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
-    let rows = csv.lines().count() - 1;
+    // Complete rows: the kill may cut the last one, which the summary does not count either.
+    let rows = csv.matches('\n').count() - 1;
     let shortest = csv.lines().skip(1).map(|l| l.len() + 1).min().unwrap();
     let one_flush = 64 * 1024 / shortest + 1;
     assert!(rows <= records && records <= rows + one_flush, "{rows} rows, {records} records");
