@@ -517,13 +517,15 @@ fn best_into_a_closed_pipe_ends_quietly() {
     let spec = write_study(&dir, "");
     let out = dir.join("out");
     ok(&study(&[spec.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"], &[]));
-    let mut child = Command::new(env!("CARGO_BIN_EXE_rubsim"))
+    // The pipe's reader closed before the process starts: its first print meets a closed pipe.
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let child = Command::new(env!("CARGO_BIN_EXE_rubsim"))
         .args(["study", out.to_str().unwrap(), "--best"])
-        .stdout(Stdio::piped())
+        .stdout(writer)
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    drop(child.stdout.take());
     let o = watchdog(child, Duration::from_secs(60));
     use std::os::unix::process::ExitStatusExt;
     assert_eq!(o.status.signal(), Some(libc::SIGPIPE), "{:?}: {}", o.status, stderr(&o));
