@@ -18,7 +18,7 @@ pub mod synchronous;
 pub mod two_phase;
 
 pub use actuator_model::ActuatorModel;
-pub use params::{ControllerParameters, ParameterError};
+pub use params::{ControllerParameters, ParameterError, CUSTOM};
 pub use params_file::ControllerFile;
 pub use positioner::RingPositioner;
 pub use ring_loop::RingLoop;

@@ -125,6 +125,10 @@ pub enum ParameterError {
     },
 }
 
+/// The key of the `[controller]` table that holds a user's controller's own parameters,
+/// passed to its parameter file as they are.
+pub const CUSTOM: &str = "custom";
+
 impl ControllerParameters {
     /// The ring position loop these parameters describe.
     pub fn ring_loop(&self) -> RingLoop {
@@ -153,7 +157,20 @@ impl ControllerParameters {
 
     /// Typed parameters from the `[controller]` table (defaults filled in), validated.
     pub fn from_table(table: &toml::Table) -> Result<Self, ParameterError> {
-        let p: Self = serde_path_to_error::deserialize(toml::Value::Table(table.clone())).map_err(|e| {
+        // `custom` is the table of a user's own controller (docs/controller.md "Your own
+        // controller's parameters"): passed through, none of ours.
+        let mut table = table.clone();
+        if let Some(custom) = table.remove(CUSTOM) {
+            if !custom.is_table() {
+                return Err(ParameterError::Field {
+                    key: CUSTOM.into(),
+                    message: format!(
+                        "`{custom}` must be a table (`[controller.custom]`, or `--set controller.custom.KEY=VALUE`)"
+                    ),
+                });
+            }
+        }
+        let p: Self = serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
             let key = e.path().to_string();
             ParameterError::Field {
                 key,
@@ -200,5 +217,27 @@ impl ControllerParameters {
         rule("sync_compliance_re", self.sync_compliance_re, true, "must be finite")?;
         rule("sync_compliance_im", self.sync_compliance_im, true, "must be finite")?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `custom` is a user's controller's table: passed by, never read as ours; anything but a
+    /// table there is refused naming it.
+    #[test]
+    fn a_custom_table_is_passed_by_and_must_be_a_table() {
+        let mut table: toml::Table = toml::from_str("f_perm = 12.0\n[custom]\nkp = 50.0\nname = \"mine\"\n").unwrap();
+        let p = ControllerParameters::from_table(&table).unwrap();
+        assert_eq!(p.f_perm, 12.0);
+        assert!(!p.to_table().contains_key(CUSTOM));
+        table.insert(CUSTOM.into(), toml::Value::Float(3.0));
+        let e = ControllerParameters::from_table(&table).unwrap_err().to_string();
+        assert!(e.contains("custom") && e.contains("must be a table"), "{e}");
+        table.insert("kp".into(), toml::Value::Float(3.0));
+        table.insert(CUSTOM.into(), toml::Value::Table(toml::Table::new()));
+        let e = ControllerParameters::from_table(&table).unwrap_err().to_string();
+        assert!(e.contains("kp"), "an unknown key outside `custom` is still refused: {e}");
     }
 }

@@ -6,13 +6,17 @@ use serde::{Deserialize, Serialize};
 use crate::two_phase::ControllerConfig;
 
 /// The parameter file `--params FILE` (TOML).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerFile {
     /// Periods to answer, k = 0..periods.
     pub periods: u64,
     /// The controller's configuration (ΔtC, δ0, tuning, actuator model).
     pub config: ControllerConfig,
+    /// The scenario's `[controller.custom]` table as it is: a user's controller's own
+    /// parameters (ours ignore it). Absent when empty.
+    #[serde(default, skip_serializing_if = "toml::Table::is_empty")]
+    pub custom: toml::Table,
 }
 
 impl ControllerFile {

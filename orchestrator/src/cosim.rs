@@ -243,7 +243,10 @@ pub fn run_two_process(
     let scenario_path = out.join("scenario.toml");
     plant::files::write_file(&scenario_path, setup::resolved(s)?.to_toml().as_bytes())?;
     let params = out.join("controller.toml");
-    plant::files::write_file(&params, ControllerFile { periods: s.periods(), config }.to_toml().as_bytes())?;
+    plant::files::write_file(
+        &params,
+        ControllerFile { periods: s.periods(), config, custom: setup::controller_custom(s) }.to_toml().as_bytes(),
+    )?;
     let prefix = run_prefix();
     let plant_bin = sibling("rubsim-plant")?;
     let controller_bin = match &options.controller {

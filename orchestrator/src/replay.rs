@@ -167,7 +167,10 @@ pub fn replay_controller_binary(log: &Path, binary: &Path, overrides: &[String])
     let config = setup::controller_config(&s)?.context("the log's scenario has no controller (a passive run)")?;
     let prefix = crate::cosim::run_prefix();
     let params = std::env::temp_dir().join(format!("{prefix}-controller.toml"));
-    std::fs::write(&params, controller::ControllerFile { periods: s.periods(), config }.to_toml())?;
+    std::fs::write(
+        &params,
+        controller::ControllerFile { periods: s.periods(), config, custom: setup::controller_custom(&s) }.to_toml(),
+    )?;
     use std::os::unix::process::CommandExt;
     // A group of its own: whatever the controller starts ends with it.
     let mut child = std::process::Command::new(binary)

@@ -71,6 +71,16 @@ pub fn resolved(s: &Scenario) -> Result<Scenario, controller::ParameterError> {
     let mut out = s.clone();
     if s.mode == Mode::Active || !s.controller.is_empty() {
         out.controller = ControllerParameters::from_table(&s.controller)?.to_table();
+        let custom = controller_custom(s);
+        if !custom.is_empty() {
+            out.controller.insert(controller::CUSTOM.into(), toml::Value::Table(custom));
+        }
     }
     Ok(out)
+}
+
+/// The scenario's `[controller.custom]` table, a user's controller's own parameters (empty if
+/// none; [`ControllerParameters::from_table`] has checked it is a table).
+pub fn controller_custom(s: &Scenario) -> toml::Table {
+    s.controller.get(controller::CUSTOM).and_then(toml::Value::as_table).cloned().unwrap_or_default()
 }

@@ -40,7 +40,10 @@ def load_params(path: str) -> types.SimpleNamespace:
     (``controller::process::ControllerFile``): ``periods``, and ``config`` with ``dt`` [s],
     ``clearance`` [m], ``parameters`` (the scenario's ``[controller]`` table) and ``model`` (the
     actuator model: ``ring_mass`` [kg], ``return_stiffness`` [N/m], ``guidance_friction`` [N],
-    ``air_gap`` [m], ``bias_current`` [A], ``force_constant`` [N m²/A²]). Checks the file's
+    ``air_gap`` [m], ``bias_current`` [A], ``force_constant`` [N m²/A²]), and ``custom``: the
+    scenario's ``[controller.custom]`` table as it is, your controller's own parameters (an
+    empty namespace if there are none; set them with ``--set controller.custom.KEY=VALUE``).
+    Checks the file's
     frame as the Rust controllers do (no other keys, ``periods`` a whole number ≥ 0, ``dt``
     finite and > 0, ``clearance`` finite and ≥ 0, ``parameters`` and ``model`` tables; ``dt``
     and ``clearance`` as floats) and raises :class:`ParamsError` otherwise; what is inside
@@ -53,7 +56,7 @@ def load_params(path: str) -> types.SimpleNamespace:
     except tomllib.TOMLDecodeError as e:
         raise ParamsError(f"{path}: {e}") from None
     # The keys of ControllerFile and ControllerConfig and no others (deny_unknown_fields).
-    unknown = sorted(set(data) - {"periods", "config"})
+    unknown = sorted(set(data) - {"periods", "config", "custom"})
     if unknown:
         raise ParamsError(f"{path}: unknown key `{unknown[0]}`")
     periods = data.get("periods")
@@ -78,6 +81,8 @@ def load_params(path: str) -> types.SimpleNamespace:
         ):
             raise ParamsError(f"{path}: `config.{key}` = {value!r}: must be {rule}")
         config[key] = float(value)
+    if not isinstance(data.setdefault("custom", {}), dict):
+        raise ParamsError(f"{path}: `custom` must be a table")
     return to_namespace(data)
 
 
