@@ -531,3 +531,41 @@ fn best_into_a_closed_pipe_ends_quietly() {
     assert_eq!(o.status.signal(), Some(libc::SIGPIPE), "{:?}: {}", o.status, stderr(&o));
     assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
 }
+
+/// `rubsim study --controller PATH` (issue 32, item 5): every active point runs with that
+/// binary as two processes. A wrapper of `rubsim-controller` that leaves a mark gives the
+/// in-process table byte for byte, and a resume with another controller is refused.
+#[test]
+fn a_study_runs_a_users_controller() {
+    let dir = temp_dir("study", "controller");
+    let spec = write_study(&dir, "");
+    let text = std::fs::read_to_string(&spec).unwrap().replace("values = [8.0, 12.0]", "values = [12.0]");
+    std::fs::write(&spec, text.replace("values = [20.0, 30.0]", "values = [30.0]")).unwrap();
+    let marks = dir.join("marks");
+    std::fs::create_dir_all(&marks).unwrap();
+    let mine = support::script(&dir, "mine.sh", &format!("touch {}/$$\nexec CONTROLLER \"$@\"", marks.display()));
+    let (inside, apart) = (dir.join("in-process"), dir.join("mine"));
+    ok(&study(&[spec.to_str().unwrap(), "--out", inside.to_str().unwrap(), "--quiet"], &[]));
+    let args = [
+        spec.to_str().unwrap(),
+        "--out",
+        apart.to_str().unwrap(),
+        "--quiet",
+        "--jobs",
+        "1",
+        "--controller",
+        mine.to_str().unwrap(),
+    ];
+    ok(&study(&args, &[]));
+    assert_eq!(std::fs::read(inside.join("study.csv")).unwrap(), std::fs::read(apart.join("study.csv")).unwrap());
+    let active =
+        std::fs::read_to_string(apart.join("study.csv")).unwrap().lines().filter(|l| l.contains("paper's law")).count();
+    assert_eq!(std::fs::read_dir(&marks).unwrap().count(), active, "one controller process per active point");
+    let other = support::script(&dir, "other.sh", "exec CONTROLLER \"$@\"");
+    let o = study(
+        &[spec.to_str().unwrap(), "--out", apart.to_str().unwrap(), "--quiet", "--controller", other.to_str().unwrap()],
+        &[],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("was run with the controller"), "{}", stderr(&o));
+}

@@ -124,6 +124,7 @@ pub fn paper(
         reporting: Reporting::detect(false),
         cosim: false,
         keep: study::Keep::All,
+        controller: None,
     };
     let (results, table) = study::execute(search, &search_dir, &options)?;
     study::print_best(&table, 5, None)?;

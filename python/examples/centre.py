@@ -8,8 +8,9 @@ class Centre(Controller):
 
     def __init__(self, params):
         super().__init__(params)
-        self.kp = 200.0                                   # [A/m]: 2e5 N/m at 1000 N/A
-        self.kd = 1.0                                     # [A s/m]: 1000 N s/m
+        # The gains, or the scenario's `controller.custom.kp` and `.kd` if it sets them.
+        self.kp = getattr(params.custom, "kp", 200.0)     # [A/m]: 2e5 N/m at 1000 N/A
+        self.kd = getattr(params.custom, "kd", 1.0)       # [A s/m]: 1000 N s/m
         self.dt = params.config.dt                        # ΔtC [s]
         self.i0 = params.config.model.bias_current        # [A]
         if self.i0 <= 0:

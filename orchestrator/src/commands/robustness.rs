@@ -53,6 +53,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         reporting: Reporting::detect(false),
         cosim: false,
         keep: study::Keep::All,
+        controller: None,
     };
     let (results, table) = study::execute(&plan, &args.out, &options)?;
     study::write_figures(&table, &args.out)?;

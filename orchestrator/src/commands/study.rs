@@ -27,6 +27,11 @@ pub struct Args {
     /// this process; they wait in hybrid mode when every process has a core, else blocking.
     #[arg(long)]
     cosim: bool,
+    /// Run every active point with this controller binary (yours: Python or any language,
+    /// `rubsim run --controller` alike) as two processes; implies --cosim. Its own parameters
+    /// are `controller.custom.KEY`, variable like any key.
+    #[arg(long, value_name = "PATH")]
+    controller: Option<PathBuf>,
     /// No progress on standard error.
     #[arg(long)]
     quiet: bool,
@@ -111,9 +116,13 @@ pub fn run(args: Args) -> Result<(), Failure> {
             target.display()
         )));
     }
+    if let Some(c) = &args.controller {
+        super::check_executable("--controller", c)?;
+    }
+    let cosim = args.cosim || args.controller.is_some();
     let jobs = match args.jobs {
         // A co-simulation takes two cores, plant and controller.
-        None if args.cosim => (parallel::default_jobs() / 2).max(1),
+        None if cosim => (parallel::default_jobs() / 2).max(1),
         given => super::jobs(given)?,
     };
     let shard = match args.shard {
@@ -135,7 +144,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
             plan.spec.optimised().len(),
             o.generations,
             plan.points.len(),
-            if args.cosim { "two processes each" } else { "in process" }
+            if cosim { "two processes each" } else { "in process" }
         );
     } else if reporting != Reporting::Quiet {
         let owned = shard.map_or(plan.points.len(), |s| (0..plan.points.len()).filter(|&p| s.owns(p)).count());
@@ -144,11 +153,12 @@ pub fn run(args: Args) -> Result<(), Failure> {
             "study {}: {} points{slice} on {jobs} jobs, {}",
             plan.spec.study.name,
             plan.points.len(),
-            if args.cosim { "two processes each" } else { "in process" }
+            if cosim { "two processes each" } else { "in process" }
         );
     }
     signals::watch_stop();
-    let options = study::Options { jobs, shard, force: args.force, reporting, cosim: args.cosim, keep: args.keep };
+    let controller = args.controller.clone();
+    let options = study::Options { jobs, shard, force: args.force, reporting, cosim, keep: args.keep, controller };
     let (results, table) = if plan.spec.optimise.is_some() {
         let (results, table, history) = study::optimise(&plan, &out, &options)?;
         if let Some(last) = history.last() {

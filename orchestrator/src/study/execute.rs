@@ -28,7 +28,7 @@ use protocol::ipc::WaitMode;
 /// How a study runs. A signal the command watches ([`crate::signals::watch_stop`]) stops it:
 /// no further point starts, a point in process stops after its period (a co-simulation's
 /// supervisor stops its two processes), and a restart reruns what was cut off.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Options {
     /// Runs at once.
     pub jobs: usize,
@@ -43,6 +43,8 @@ pub struct Options {
     pub cosim: bool,
     /// What a finished point's directory keeps.
     pub keep: Keep,
+    /// The controller binary of every active point (with `cosim`; none: `rubsim-controller`).
+    pub controller: Option<PathBuf>,
 }
 
 /// What a finished point's directory keeps (`--keep`).
@@ -70,7 +72,7 @@ pub(super) fn run_points<R>(options: &Options, with: impl FnOnce(&Runner) -> R) 
     let decompositions = Decompositions::default();
     let runner = |s: &Scenario, controller: Option<ControllerConfig>, file: &Path, dir: &Path| match controller {
         Some(config) if options.cosim => {
-            let cosim = CosimOptions::lock_step(None, wait, Duration::from_secs(5));
+            let cosim = CosimOptions::lock_step(options.controller.clone(), wait, Duration::from_secs(5));
             run_two_process(s, config, file, dir, &cosim)
         }
         controller => run_scenario(s, controller, file, dir, &decompositions),
@@ -84,6 +86,10 @@ pub(super) struct Identity {
     name: String,
     fingerprint: String,
     shard: Option<Shard>,
+    /// A controller binary of the user's (`--controller`) and the CRC-32 of its bytes: another
+    /// controller is another study.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    controller: Option<String>,
 }
 
 /// `points/NNNN/point.json`: what the point is, to know it again on a restart.
@@ -113,6 +119,10 @@ pub(super) fn claim(out: &Path, identity: &Identity, force: bool) -> Result<(), 
     let same = earlier.as_ref() == Some(identity);
     if !same && !entries.is_empty() && !force {
         let what = match &earlier {
+            Some(e) if e.fingerprint == identity.fingerprint && e.shard == identity.shard => {
+                let name = |c: &Option<String>| c.clone().unwrap_or_else(|| "rubsim-controller".into());
+                format!("was run with the controller {}, not {}", name(&e.controller), name(&identity.controller))
+            }
             Some(e) if e.fingerprint == identity.fingerprint => {
                 let slice = |s: Option<Shard>| s.map_or("the whole study".to_string(), |s| format!("shard {s}"));
                 format!("holds {} of this study, not {}", slice(e.shard), slice(identity.shard))
@@ -217,7 +227,16 @@ pub fn execute(plan: &Plan, out: &Path, options: &Options) -> Result<(StudyResul
 impl Identity {
     /// The identity of `plan` run as `options` say.
     pub(super) fn of(plan: &Plan, options: &Options) -> Self {
-        Identity { name: plan.spec.study.name.clone(), fingerprint: plan.fingerprint.clone(), shard: options.shard }
+        let controller = options.controller.as_ref().map(|c| {
+            let crc = std::fs::read(c).map_or(0, |bytes| crc32fast::hash(&bytes));
+            format!("{} (crc {crc:08x})", c.display())
+        });
+        Identity {
+            name: plan.spec.study.name.clone(),
+            fingerprint: plan.fingerprint.clone(),
+            shard: options.shard,
+            controller,
+        }
     }
 }
 
