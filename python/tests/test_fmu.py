@@ -206,3 +206,36 @@ def test_the_pd_loop_example_plots_the_contact_force(plant_fmu, tmp_path):
     assert o.returncode == 0, o.stderr
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "500 periods" in o.stdout, o.stdout
+
+
+def test_fmpy_simulate_fmu_gives_the_run_s_contact_force_and_ends_with_a_short_step(tmp_path):
+    """FMPy's own driver (`simulate_fmu`) passes h = next − time, a rounding off ΔtC: F_k
+    differed from `rubsim run` in 68 937 of 79 999 rows (by up to 2.6e-9 N) while it divided by
+    h; it divides by the steps taken now, to the bit. A last step shorter than ΔtS (OMSimulator
+    ends with one of 5.3e-12 s) takes no plant step and is no error (issue 32, item 6)."""
+    from fmpy import simulate_fmu
+
+    passive = ACTIVE.parent / "passive-500rpm.toml"
+    fmu = tmp_path / "passive.fmu"
+    o = rubsim("fmu", passive, *FMU_RUN, "--out", fmu)
+    assert o.returncode == 0, o.stderr
+    out = tmp_path / "run"
+    o = rubsim("run", passive, *FMU_RUN, "--out", out)
+    assert o.returncode == 0, o.stderr
+    with open(out / "timeseries.csv", newline="") as f:
+        series = list(csv.DictReader(f))
+    dt = float(read_model_description(str(fmu)).defaultExperiment.stepSize)
+    result = simulate_fmu(str(fmu), step_size=dt, output_interval=dt, output=["contact_force"])
+    assert len(result) == len(series) + 1, len(result)
+    # The output at t_{k+1} is F_k over [t_k, t_{k+1}], row k's contact force.
+    differing = [k for k, row in enumerate(series) if bits(result["contact_force"][k + 1]) != bits(row["contact_force_n"])]
+    assert differing == [], f"{len(differing)} of {len(series)} rows differ, first k = {differing[:5]}"
+    assert sum(float(r["contact_force_n"]) > 0.0 for r in series) > 100
+    plant = Plant(fmu)
+    plant.initialise()
+    for k in range(3):
+        plant.step(k * dt, dt, (0.0, 0.0))
+    before = plant.outputs()
+    plant.step(3 * dt, 5.3e-12, (0.0, 0.0))
+    assert plant.errors() == [] and plant.outputs() == before
+    plant.free()
