@@ -356,3 +356,24 @@ fn the_sync_log_replays_bit_for_bit_and_reports_the_first_divergence() {
     assert_ne!(o.status.code(), Some(0));
     assert!(stderr(&o).contains("hash differs"), "{}", stderr(&o));
 }
+
+/// `--duration T` shortens a run with one option (issue 32, item 7): t_end = T, and the onset
+/// and the steady window that no longer fit are moved, and said so; a bad T is refused.
+#[test]
+fn duration_shortens_a_run_and_moves_what_no_longer_fits() {
+    let dir = temp_dir("duration");
+    let out = dir.join("run");
+    let passive = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/passive-500rpm.toml");
+    let o = rubsim(&["run", passive, "--duration", "0.6", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--duration 0.6 s: unbalance.t_on 1 → 0.15 s, metrics.steady_window 2 → 0.225 s, to fit"),
+        "{}",
+        stderr(&o)
+    );
+    let resolved = std::fs::read_to_string(out.join("scenario.toml")).unwrap();
+    assert!(resolved.contains("t_end = 0.6") && resolved.contains("t_on = 0.15"), "{resolved}");
+    let o = rubsim(&["check", passive, "--duration", "0"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--duration") && stderr(&o).contains("> 0"), "{}", stderr(&o));
+}

@@ -30,12 +30,46 @@ pub struct ScenarioArgs {
     /// Override a value: dotted key and TOML value, e.g. `--set ring.clearance=1e-3`. Repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
+    /// Run for T seconds (`timing.t_end = T`); where they no longer fit, the unbalance's onset
+    /// moves to T/4 and the steady window to half of the time after it, in whole controller
+    /// periods (said on stderr).
+    #[arg(long, value_name = "T")]
+    pub duration: Option<f64>,
 }
 
 impl ScenarioArgs {
-    /// The scenario with its overrides, checked with its `[controller]` section.
+    /// The scenario with its overrides (and `--duration`), checked with its `[controller]`
+    /// section.
     pub fn load(&self) -> Result<Scenario, setup::LoadError> {
-        setup::load(&self.scenario, &self.overrides)
+        let Some(t_end) = self.duration else { return setup::load(&self.scenario, &self.overrides) };
+        if !(t_end.is_finite() && t_end > 0.0) {
+            let rule = "must be a finite number of seconds > 0".into();
+            let invalid =
+                plant::scenario::ScenarioError::Invalid { key: "--duration".into(), value: t_end.to_string(), rule };
+            return Err(invalid.into());
+        }
+        // The file and the overrides as given, checked, then the times that no longer fit.
+        let s = setup::load(&self.scenario, &self.overrides)?;
+        let t_on = if s.unbalance.t_on < t_end { s.unbalance.t_on } else { t_end / 4.0 };
+        // Half of what follows the onset, in whole controller periods (the 1e-12 keeps a
+        // quotient a rounding below a whole number, 2249.9999999999995, from losing a period).
+        let dt = s.timing.dt_controller;
+        let window = s.metrics.steady_window.min(((t_end - t_on) / 2.0 / dt * (1.0 + 1e-12)).floor().max(1.0) * dt);
+        let mut overrides = self.overrides.clone();
+        overrides.push(format!("timing.t_end={t_end:?}"));
+        let mut moved = Vec::new();
+        if t_on != s.unbalance.t_on {
+            overrides.push(format!("unbalance.t_on={t_on:?}"));
+            moved.push(format!("unbalance.t_on {} → {t_on} s", s.unbalance.t_on));
+        }
+        if window != s.metrics.steady_window {
+            overrides.push(format!("metrics.steady_window={window:?}"));
+            moved.push(format!("metrics.steady_window {} → {window} s", s.metrics.steady_window));
+        }
+        if !moved.is_empty() {
+            eprintln!("--duration {t_end} s: {}, to fit", moved.join(", "));
+        }
+        setup::load(&self.scenario, &overrides)
     }
 }
 
