@@ -30,6 +30,20 @@ fn case(name: &'static str, args: &[&str], needles: &[&str]) -> Case {
     }
 }
 
+/// The cases that did not exit 2 with their texts and without a panic, one line each.
+fn not_refused(cases: &[Case]) -> Vec<String> {
+    let mut failures = Vec::new();
+    for c in cases {
+        let args: Vec<&str> = c.args.iter().map(String::as_str).collect();
+        let o = rubsim(&args);
+        let e = stderr(&o);
+        if o.status.code() != Some(2) || e.contains("panicked") || !c.needles.iter().all(|n| e.contains(n.as_str())) {
+            failures.push(format!("{} ({:?}): exit {:?}, {e}", c.name, c.args, o.status.code()));
+        }
+    }
+    failures
+}
+
 fn file(dir: &Path, name: &str, bytes: &[u8]) -> String {
     let path = dir.join(name);
     std::fs::write(&path, bytes).unwrap();
@@ -229,15 +243,7 @@ fn every_hostile_input_exits_2_naming_what_is_wrong_without_a_panic() {
     cases.extend(flag_cases(&dir, &run, &out));
     cases.extend(log_cases(&dir, &log));
     assert!(cases.len() >= 40, "{} cases", cases.len());
-    let mut failures = Vec::new();
-    for c in &cases {
-        let args: Vec<&str> = c.args.iter().map(String::as_str).collect();
-        let o = rubsim(&args);
-        let e = stderr(&o);
-        if o.status.code() != Some(2) || e.contains("panicked") || !c.needles.iter().all(|n| e.contains(n.as_str())) {
-            failures.push(format!("{} ({:?}): exit {:?}, {e}", c.name, c.args, o.status.code()));
-        }
-    }
+    let failures = not_refused(&cases);
     eprintln!("{} hostile cases, {} not refused as they should be", cases.len(), failures.len());
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
@@ -293,15 +299,7 @@ fn outputs_never_replace_inputs_and_inputs_are_regular_files() {
             &["not a regular file"],
         ),
     ];
-    let mut failures = Vec::new();
-    for c in &cases {
-        let args: Vec<&str> = c.args.iter().map(String::as_str).collect();
-        let o = rubsim(&args);
-        let e = stderr(&o);
-        if o.status.code() != Some(2) || e.contains("panicked") || !c.needles.iter().all(|n| e.contains(n.as_str())) {
-            failures.push(format!("{} ({:?}): exit {:?}, {e}", c.name, c.args, o.status.code()));
-        }
-    }
+    let failures = not_refused(&cases);
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     assert_eq!(std::fs::read(log).unwrap(), before, "the run's sync.log was changed");
 }
