@@ -1,5 +1,10 @@
 # studies/controller-gains.toml as a Kubernetes indexed Job of 8 shards (docs/studies.md,
 # "Sharding and merge"). Pod I runs shard I of 8 into /results/shard-I on a shared volume.
+#
+# Needs Kubernetes 1.29 or later, cluster and kubectl: an older API server or client drops
+# `completionMode` and `podFailurePolicy` without a word, and then every pod exits 2
+# ("JOB_COMPLETION_INDEX is not set") and is retried. python/tests/test_cluster.py checks this
+# file against the API schemas of 1.29 to 1.37 (and that 1.28's refuses it).
 # rubsim reads I from JOB_COMPLETION_INDEX, which the Job controller sets in every pod of an
 # Indexed Job, and N from --shards 8 (= completions). 336 points, 42 per pod.
 #
@@ -11,8 +16,12 @@
 # The command runs through `sh -c` so that the shell expands $JOB_COMPLETION_INDEX: Kubernetes'
 # own $(VAR) expansion in command/args covers only variables declared in the container's env.
 #
+#   kubectl apply -f docs/cluster/study-results-claim.yaml    # once: the results' volume
 #   kubectl apply -f docs/cluster/study-indexed-job.yaml
 #   kubectl wait --for=condition=complete job/rubsim-controller-gains --timeout=2h
+#
+# The claim is a file of its own so that `kubectl delete -f` of this one removes the Job and
+# keeps the results.
 #
 # Then merge the shards, in a pod that mounts the same claim: save the commented Job at the end
 # of this file without its leading "# " as merge.yaml, and
@@ -24,18 +33,6 @@
 # the volume, keeping the points already finished. Exit code 2 (bad input) fails the Job at once:
 # a retry would only repeat it. Exit code 0 means every point of the shard is recorded, a failed
 # point with its error (status `failed`) in the table.
----
-# The shared volume. The 8 pods may run on different nodes: it must be ReadWriteMany. About 8 GB
-# for this study (20-26 MB per 8 s point). Leave this document out if the claim exists already.
-apiVersion: v1
-kind: PersistentVolumeClaim
-metadata:
-  name: rubsim-results
-spec:
-  accessModes: ["ReadWriteMany"]
-  resources:
-    requests:
-      storage: 20Gi
 ---
 apiVersion: batch/v1
 kind: Job
@@ -59,6 +56,8 @@ spec:
       containers:
         - name: study
           image: rubsim:latest
+          # Said, not implied: with the tag `latest` Kubernetes would pull on every pod start.
+          imagePullPolicy: IfNotPresent
           workingDir: /rubsim
           command: ["sh", "-c"]
           args:
@@ -90,6 +89,7 @@ spec:
 #       containers:
 #         - name: merge
 #           image: rubsim:latest
+#           imagePullPolicy: IfNotPresent
 #           workingDir: /rubsim
 #           command: ["sh", "-c"]
 #           args:
