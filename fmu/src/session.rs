@@ -355,18 +355,20 @@ mod tests {
         assert_eq!(ScenarioSource::of("mode = \"active\"", res), ScenarioSource::Text("mode = \"active\"".into()));
     }
 
+    /// The active reference with the unbalance from t = 0: its rig, a session of it, the
+    /// session's overrides and ΔtC [s].
+    fn from_the_onset() -> (Rig, Session, Overrides, f64) {
+        let ScenarioSource::File(path) = active() else { unreachable!("a file") };
+        let s = Scenario::load(&path, &["unbalance.t_on=0.0".into()]).unwrap();
+        let overrides = Overrides { unbalance_t_on: 0.0, ..NO_OVERRIDES };
+        let session = Session::start(&active(), overrides, 0.0).unwrap();
+        (Rig::from_scenario(&s).unwrap(), session, overrides, s.timing.dt_controller)
+    }
+
     #[test]
     fn a_step_is_the_runs_periods_bit_for_bit() {
         // Two communication steps of one controller period each against rig.step_period.
-        let s = Scenario::load(
-            Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/active-500rpm.toml")),
-            &["unbalance.t_on=0.0".into()],
-        )
-        .unwrap();
-        let mut rig = Rig::from_scenario(&s).unwrap();
-        let overrides = Overrides { unbalance_t_on: 0.0, ..NO_OVERRIDES };
-        let mut session = Session::start(&active(), overrides, 0.0).unwrap();
-        let dt = s.timing.dt_controller;
+        let (mut rig, mut session, overrides, dt) = from_the_onset();
         for (k, current) in [[0.0, 0.0], [0.5, -0.25]].into_iter().enumerate() {
             rig.apply(&ActuatorCommand { k: k as u64, current_x: current[0], current_y: current[1], phase: 0 });
             let period = rig.step_period().unwrap();
@@ -384,15 +386,7 @@ mod tests {
     /// bit, and a last step shorter than ΔtS takes no plant step (issue 32, item 6).
     #[test]
     fn the_contact_force_is_over_the_steps_taken_and_a_short_last_step_takes_none() {
-        let s = Scenario::load(
-            Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/active-500rpm.toml")),
-            &["unbalance.t_on=0.0".into()],
-        )
-        .unwrap();
-        let mut rig = Rig::from_scenario(&s).unwrap();
-        let overrides = Overrides { unbalance_t_on: 0.0, ..NO_OVERRIDES };
-        let mut session = Session::start(&active(), overrides, 0.0).unwrap();
-        let dt = s.timing.dt_controller;
+        let (mut rig, mut session, overrides, dt) = from_the_onset();
         let mut t = 0.0;
         let (mut forces, mut previous) = (0, 0.0);
         for k in 0..300u64 {
