@@ -148,11 +148,7 @@ pub fn paper(
         Some(buildable) => {
             labels[1].push_str(" (idealised)");
             dirs.push(point_dir(buildable)?);
-            labels.push(table.designs[buildable].short_label().replacen(
-                &table.designs[buildable].base,
-                "buildable",
-                1,
-            ));
+            labels.push(crate::map::buildable_label(&table.designs[buildable]));
         }
         None => println!("no soft mount of {least:.3e} N/m or more stayed within its travel"),
     }

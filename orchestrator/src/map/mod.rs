@@ -201,6 +201,11 @@ pub fn strongest_stiffer(table: &Table, b: usize, paper: &str, least_stiffness: 
     table.ranking().into_iter().find(|&d| table.designs[d].base == *label && inside(d) && stiff_enough(d))
 }
 
+/// A buildable mount's label in tables: its design's, with `buildable` for the base's name.
+pub fn buildable_label(design: &crate::study::Design) -> String {
+    design.short_label().replacen(&design.base, "buildable", 1)
+}
+
 /// Standard gravity [m/s²].
 const GRAVITY: f64 = 9.80665;
 

@@ -215,7 +215,7 @@ impl MapReport {
                 let passed = points.iter().filter(|p| p.verdict.is_some_and(|v| v.success)).count();
                 let design = &table.designs[d];
                 let label = match (Some(d) == buildable, Some(d) == best) {
-                    (true, _) => design.short_label().replacen(&design.base, "buildable", 1),
+                    (true, _) => super::buildable_label(design),
                     (false, true) if stiffest == best => format!("{} (buildable)", design.short_label()),
                     (false, true) => format!("{} (idealised)", design.short_label()),
                     (false, false) => design.short_label(),
