@@ -170,10 +170,10 @@ pub fn check_output_file(flag: &str, path: &Path, inputs: &[&Path]) -> Result<()
         }
     }
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
-    let beside_a_run = ["summary.json", "sync.log", "study.json"]
-        .iter()
-        .any(|r| target.parent().is_some_and(|dir| dir.join(r).is_file()));
-    if RECORDS.contains(&name) && (beside_a_run || path.exists()) {
+    let beside_a_run = || {
+        ["summary.json", "sync.log", "study.json"].iter().any(|r| target.parent().is_some_and(|d| d.join(r).is_file()))
+    };
+    if RECORDS.contains(&name) && (path.exists() || beside_a_run()) {
         return Err(OutputError::Record { flag, path: shown, name: name.into() });
     }
     Ok(())
