@@ -76,6 +76,31 @@ fn cited_paths(code: &str) -> Vec<String> {
         .collect()
 }
 
+/// The .gitignore files of the repository's root and top-level folders: (folder, text).
+fn ignore_files(root: &Path) -> Vec<(String, String)> {
+    std::iter::once("")
+        .chain(TOPS)
+        .filter_map(|top| std::fs::read_to_string(root.join(top).join(".gitignore")).ok().map(|t| (top.to_string(), t)))
+        .collect()
+}
+
+/// Whether a cited path is one a command makes (python/.venv, target/, out/…): a line of a
+/// .gitignore matches it, so a fresh clone need not hold it.
+fn made_by_a_command(path: &str, ignores: &[(String, String)]) -> bool {
+    ignores.iter().any(|(dir, text)| {
+        let Some(inside) = path.strip_prefix(dir.as_str()) else { return false };
+        let parts: Vec<&str> = inside.split('/').filter(|p| !p.is_empty()).collect();
+        text.lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with('#') && !l.contains('*')).any(|line| {
+            let name = line.trim_matches('/');
+            if line.starts_with('/') {
+                parts.first() == Some(&name)
+            } else {
+                parts.contains(&name)
+            }
+        })
+    })
+}
+
 /// The relative links of a page's text.
 fn links(text: &str) -> Vec<String> {
     text.split("](")
@@ -118,6 +143,7 @@ fn every_cited_path_link_and_command_exists() {
     let mut stale = Vec::new();
     let mut helps: BTreeMap<String, Option<String>> = BTreeMap::new();
     let mut counted = (0, 0, 0);
+    let ignores = ignore_files(root);
     for page in pages() {
         let Ok(text) = std::fs::read_to_string(&page) else { continue };
         let dir = page.parent().unwrap();
@@ -125,7 +151,7 @@ fn every_cited_path_link_and_command_exists() {
         for piece in code(&text) {
             for path in cited_paths(&piece) {
                 counted.0 += 1;
-                if !root.join(&path).exists() && !dir.join(&path).exists() {
+                if !root.join(&path).exists() && !dir.join(&path).exists() && !made_by_a_command(&path, &ignores) {
                     stale.push(format!("{name}: path {path}"));
                 }
             }
@@ -161,6 +187,13 @@ fn the_scanner_finds_what_it_checks() {
     let pieces = code(page);
     assert_eq!(cited_paths(&pieces.join(" ")), ["plant/src/lib.rs"]);
     assert_eq!(links(page), ["docs/model.md"]);
+    let ignored =
+        [("".to_string(), "/target\n".to_string()), ("python/".to_string(), ".venv/\n*.egg-info/\n".to_string())];
+    assert!(made_by_a_command("python/.venv/bin/pip", &ignored));
+    assert!(made_by_a_command("target/release/rubsim", &ignored));
+    assert!(!made_by_a_command("plant/target/x", &ignored));
+    assert!(!made_by_a_command("python/venv/bin/pip", &ignored));
+    assert!(!made_by_a_command("docs/.venv/bin/pip", &ignored));
     let found: Vec<_> = pieces.iter().flat_map(|p| commands(p)).collect();
     assert_eq!(found, [("run".to_string(), vec!["s.toml".to_string(), "--out".into(), "d".into()])]);
 }
