@@ -1,5 +1,5 @@
 """What the Python controllers' tests share: the built rubsim binaries (``RUBSIM_BIN_DIR``,
-default ``<repo>/target/debug``), runs under a watchdog, the shortened active reference scenario
+default ``<repo>/target/release``), runs under a watchdog, the shortened active reference scenario
 of tests/cosim.rs (and the extended one), one reference run with the Rust controller, the
 two-phase example as a module, and controllers with a fault.
 
@@ -34,7 +34,7 @@ ACTIVE = REPO / "scenarios" / "active-500rpm.toml"
 EXTENDED = REPO / "scenarios" / "active-extended-500rpm.toml"
 #: The synchronous phase 2 (docs/controller.md "Synchronous phase 2").
 SYNCHRONOUS = REPO / "scenarios" / "active-synchronous-500rpm.toml"
-BIN_DIR = Path(os.environ.get("RUBSIM_BIN_DIR", REPO / "target" / "debug"))
+BIN_DIR = Path(os.environ.get("RUBSIM_BIN_DIR", REPO / "target" / "release"))
 
 #: The shortened active reference run of tests/cosim.rs: onset at 0.05 s, 6000 periods.
 SHORT = ["--set", "unbalance.t_on=0.05", "--set", "timing.t_end=0.6", "--set", "metrics.steady_window=0.2"]
@@ -50,7 +50,7 @@ def binary(name: str) -> Path:
     """A built binary of the workspace; fails the test with the fix if it is missing."""
     path = BIN_DIR / name
     if not path.is_file():
-        pytest.fail(f"{path} is missing: run `cargo build --workspace` (or python/run-tests) first")
+        pytest.fail(f"{path} is missing: run `cargo build --workspace --release` (or python/run-tests) first")
     return path
 
 
