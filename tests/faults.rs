@@ -425,3 +425,25 @@ fn replay_reports_a_controller_that_ends_at_once_and_leaves_no_child() {
     assert!(stderr(&o).contains("ended (exit status: 0) before it connected"), "{}", stderr(&o));
     assert!(processes("sleep 100031").is_empty(), "the controller's child outlived the replay");
 }
+
+/// The pace line of a failed run counts the periods the plant looked for u_k, the failed one
+/// included: a slow controller (waited for in every period) whose u_100 is NaN was reported as
+/// waited for "in 101 of 100 periods".
+#[test]
+fn the_pace_of_a_failed_run_counts_the_period_it_failed_in() {
+    let dir = temp_dir("pace-failed");
+    let wrapper = controller_with(&dir, "--fault-slow-every 1 --fault-slow-by 0.0005 --fault-nan-at 100");
+    let out = dir.join("run");
+    let o = rubsim(&run_args(ACTIVE, &out, &[&SHORT[..], &["--controller", wrapper.to_str().unwrap()]].concat()));
+    assert_eq!(o.status.code(), Some(1));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let transport = &summary(&out)["performance"]["transport"];
+    let (collected, waited) =
+        (transport["collected_periods"].as_u64().unwrap(), transport["waited_periods"].as_u64().unwrap());
+    assert_eq!(collected, 101, "u_0 … u_100 looked for: {transport}");
+    assert!(waited <= collected, "{transport}");
+    assert!(
+        stdout.contains(&format!("pace: the plant waited for the controller in {waited} of 101 periods")),
+        "{stdout}"
+    );
+}

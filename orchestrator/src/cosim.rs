@@ -311,12 +311,12 @@ fn ensure_summary(
     Ok(())
 }
 
-/// One line on who set the pace of a lock-step run: the periods in which the plant, its period
-/// integrated, found no u_k yet and waited for the controller, and what the exchange cost the
-/// plant in the others (docs/protocol.md).
+/// One line on who set the pace of a lock-step run: of the periods whose u_k the plant looked
+/// for (the last of a failed run included), those in which it found none yet and waited for the
+/// controller, and what the exchange cost the plant in the others (docs/protocol.md).
 pub fn report_pace(summary: &Summary) {
     let Some(t) = summary.performance.transport else { return };
-    let periods = (summary.performance.simulated_s / summary.dt_controller).round();
+    let periods = t.collected_periods;
     println!(
         "pace: the plant waited for the controller in {} of {periods} periods, {:.3} s of the run's {:.3} s; \
          publishing y_k took it {:.2} µs a period, taking u_k {:.2} µs; it woke the controller in {} periods",

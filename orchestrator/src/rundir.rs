@@ -35,6 +35,18 @@ pub enum RunDirError {
         /// The holder's process id, as it wrote it.
         holder: String,
     },
+    /// The file system refuses the lock itself (flock(2) unsupported, no locks left): not a
+    /// holder, so it is not reported as one.
+    #[error(
+        "--out {dir}: cannot be locked: {message}; a run directory is locked with flock(2): \
+         choose a directory on a file system that supports it"
+    )]
+    Unlockable {
+        /// The path given.
+        dir: String,
+        /// What the file system said.
+        message: String,
+    },
     /// The directory holds an earlier run and `--force` was not given.
     #[error("--out {dir}: holds an earlier run ({entry} …); give --force to replace it")]
     NotEmpty {
@@ -77,19 +89,28 @@ pub fn lock(dir: &Path) -> Result<File, RunDirError> {
         .custom_flags(libc::O_NOFOLLOW)
         .open(dir.join(LOCK_FILE))
         .map_err(unusable)?;
-    if lock.try_lock().is_err() {
-        let mut holder = String::new();
-        let _ = lock.read_to_string(&mut holder);
-        let holder = holder.trim();
-        return Err(RunDirError::InUse {
-            dir: name(),
-            holder: if holder.is_empty() { "?".into() } else { holder.into() },
-        });
+    if let Err(e) = lock.try_lock() {
+        return Err(refusal(dir, e, &mut lock));
     }
     lock.set_len(0).and_then(|_| lock.rewind()).map_err(unusable)?;
     writeln!(lock, "{}", std::process::id()).map_err(unusable)?;
     inherit(&lock).map_err(unusable)?;
     Ok(lock)
+}
+
+/// Why `try_lock` failed: another process holds the lock (named from the lock file), or the
+/// file system refused to lock at all.
+fn refusal(dir: &Path, e: std::fs::TryLockError, lock: &mut File) -> RunDirError {
+    let dir = dir.display().to_string();
+    match e {
+        std::fs::TryLockError::WouldBlock => {
+            let mut holder = String::new();
+            let _ = lock.read_to_string(&mut holder);
+            let holder = holder.trim();
+            RunDirError::InUse { dir, holder: if holder.is_empty() { "?".into() } else { holder.into() } }
+        }
+        std::fs::TryLockError::Error(e) => RunDirError::Unlockable { dir, message: e.to_string() },
+    }
 }
 
 /// Lets the processes a run starts inherit its lock (no close-on-exec): the lock is on the open
@@ -142,4 +163,29 @@ pub fn claim(dir: &Path, force: bool) -> Result<RunDir, RunDirError> {
         }
     }
     Ok(RunDir { path: dir.to_path_buf(), _lock: lock })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A lock the file system refuses (ENOLCK, as on an NFS mount without lockd) says so; only a
+    /// lock another open file holds is "in use", and names its holder.
+    #[test]
+    fn only_a_held_lock_is_reported_in_use() {
+        let dir = std::env::temp_dir().join(format!("rubsim-rundir-{}", std::process::id()));
+        let held = lock(&dir).unwrap();
+        let refused = lock(&dir).unwrap_err();
+        assert!(
+            matches!(&refused, RunDirError::InUse { holder, .. } if *holder == std::process::id().to_string()),
+            "{refused}"
+        );
+        let mut file = OpenOptions::new().read(true).write(true).open(dir.join(LOCK_FILE)).unwrap();
+        let enolck = std::fs::TryLockError::Error(std::io::Error::from_raw_os_error(libc::ENOLCK));
+        let unlockable = refusal(&dir, enolck, &mut file).to_string();
+        assert!(unlockable.contains("cannot be locked: No locks available"), "{unlockable}");
+        assert!(!unlockable.contains("in use"), "{unlockable}");
+        drop(held);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -27,7 +27,10 @@ pub trait ControllerLink {
 /// every period, the publish of y_k and the take of u_k.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Transport {
-    /// Periods in which the plant waited for u_k [-].
+    /// Periods in which the plant looked for u_k, the one a failed run ended in included [-].
+    #[serde(default)]
+    pub collected_periods: u64,
+    /// Periods in which the plant waited for u_k [-]; at most `collected_periods`.
     pub waited_periods: u64,
     /// Wall time it waited in them, from the first empty look to the command [s].
     pub wait_s: f64,

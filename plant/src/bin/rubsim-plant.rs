@@ -78,6 +78,8 @@ struct Remote {
     /// The publishes and the takes timed so far ([`TIMED_EVERY`]): how many, how long in all.
     published: (u64, Duration),
     taken: (u64, Duration),
+    /// The periods whose u_k the plant has looked for so far.
+    collected: u64,
 }
 
 impl Remote {
@@ -115,6 +117,7 @@ impl ControllerLink for Remote {
     }
 
     fn collect(&mut self, k: u64) -> Result<ActuatorCommand, LinkError> {
+        self.collected += 1;
         let c = if k.is_multiple_of(TIMED_EVERY) {
             let (waited, started) = (self.endpoint.waits().count, Instant::now());
             let c = self.endpoint.receive(k, |c| c.k)?;
@@ -133,6 +136,7 @@ impl ControllerLink for Remote {
         let w = self.endpoint.waits();
         let mean = |(n, total): (u64, Duration)| total.as_secs_f64() / n.max(1) as f64;
         Some(Transport {
+            collected_periods: self.collected,
             waited_periods: w.count,
             wait_s: w.seconds,
             publish_s: mean(self.published),
@@ -149,6 +153,7 @@ impl DeadlineLink for Remote {
         let mut got = None;
         let mut late_now = None;
         let mut refused = None;
+        self.collected += 1;
         let taken = self.endpoint.receive_until(k, deadline_ns, |c, arrived, in_time| {
             if let Err(e) = self.check(c.k, &c) {
                 refused = Some(e);
@@ -244,7 +249,7 @@ fn main() -> ExitCode {
     let transport = format!("two-process {}", args.service);
     let connect = || {
         let endpoint = PlantEndpoint::connect(&args.service, mode, timeouts, &expected)?;
-        Ok(Remote { endpoint, current_limit, published: (0, Duration::ZERO), taken: (0, Duration::ZERO) })
+        Ok(Remote { endpoint, current_limit, published: (0, Duration::ZERO), taken: (0, Duration::ZERO), collected: 0 })
     };
     let writing = Writing::beside(args.cores_taken as usize);
     // The orchestrator writes the resolved scenario into the run directory for this process.
