@@ -569,3 +569,41 @@ fn a_study_runs_a_users_controller() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("was run with the controller"), "{}", stderr(&o));
 }
+
+/// The study file's `controller` (relative to the file) runs every active point with that
+/// controller, as `--controller` does, which overrides it; a missing one is refused naming the
+/// key.
+#[test]
+fn a_study_file_names_its_controller() {
+    let dir = temp_dir("study", "controller-key");
+    let spec = write_study(&dir, "");
+    let text = std::fs::read_to_string(&spec).unwrap().replace("values = [8.0, 12.0]", "values = [12.0]");
+    let text = text.replace("values = [20.0, 30.0]", "values = [30.0]");
+    let with_key = |name: &str| {
+        let path = dir.join(format!("{name}.toml"));
+        std::fs::write(&path, text.replacen("[study]\n", &format!("[study]\ncontroller = \"{name}.sh\"\n"), 1))
+            .unwrap();
+        path
+    };
+    let marks = dir.join("marks");
+    std::fs::create_dir_all(&marks).unwrap();
+    support::script(&dir, "mine.sh", &format!("touch {}/$$\nexec CONTROLLER \"$@\"", marks.display()));
+    let mine = with_key("mine");
+    let out = dir.join("mine-out");
+    ok(&study(&[mine.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--jobs", "1"], &[]));
+    assert_eq!(std::fs::read_dir(&marks).unwrap().count(), 1, "the one active point ran mine.sh");
+    let other = support::script(&dir, "other.sh", "exec CONTROLLER \"$@\"");
+    let out = dir.join("other-out");
+    let args =
+        [mine.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--controller", other.to_str().unwrap()];
+    ok(&study(&args, &[]));
+    assert_eq!(std::fs::read_dir(&marks).unwrap().count(), 1, "--controller overrides the file's");
+    let missing = with_key("missing");
+    let o = study(&[missing.to_str().unwrap(), "--out", dir.join("missing-out").to_str().unwrap(), "--quiet"], &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("missing.toml: study.controller") && stderr(&o).contains("missing.sh"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -40,11 +40,12 @@ def test_a_study_varies_the_python_template_s_gains(tmp_path):
     cut = shipped.replace("values = [100.0, 200.0, 400.0]", "values = [100.0, 200.0]")
     cut = cut.replace("values = [0.5, 1.0, 2.0]", "values = [1.0]").replace("values = [10.0, 30.0]", "values = [30.0]")
     cut = cut.replace('[study]\n', '[study]\nset = ["unbalance.t_on=0.05", "timing.t_end=0.6", "metrics.steady_window=0.2"]\n', 1)
-    cut = cut.replace('"../scenarios/', f'"{REPO}/scenarios/')
+    cut = cut.replace('"../scenarios/', f'"{REPO}/scenarios/').replace('"../python/', f'"{REPO}/python/')
+    assert f'controller = "{TEMPLATE}"' in cut, "the study file names the template as its controller"
     spec = tmp_path / "study.toml"
     spec.write_text(cut)
     out = tmp_path / "out"
-    o = rubsim("study", spec, "--out", out, "--quiet", "--controller", TEMPLATE, timeout=180)
+    o = rubsim("study", spec, "--out", out, "--quiet", timeout=180)
     assert o.returncode == 0, o.stderr
     rows = [line.split(",") for line in (out / "study.csv").read_text().splitlines()]
     header, rows = rows[0], rows[1:]

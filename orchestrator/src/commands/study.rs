@@ -1,7 +1,7 @@
 //! `rubsim study`: run a study file (docs/studies.md), show the best designs of a finished
 //! one, or merge the shards of one.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use crate::failure::Failure;
 use crate::study::{self, print_best, write_figures, write_results, Plan, Reporting, Shard, StudyResults, Table};
@@ -29,7 +29,8 @@ pub struct Args {
     cosim: bool,
     /// Run every active point with this controller binary (yours: Python or any language,
     /// `rubsim run --controller` alike) as two processes; implies --cosim. Its own parameters
-    /// are `controller.custom.KEY`, variable like any key.
+    /// are `controller.custom.KEY`, variable like any key. Overrides the study file's
+    /// `controller`.
     #[arg(long, value_name = "PATH")]
     controller: Option<PathBuf>,
     /// No progress on standard error.
@@ -116,10 +117,21 @@ pub fn run(args: Args) -> Result<(), Failure> {
             target.display()
         )));
     }
-    if let Some(c) = &args.controller {
-        super::check_executable("--controller", c)?;
-    }
-    let cosim = args.cosim || args.controller.is_some();
+    let plan = Plan::load(&target)?;
+    // --controller, else the study file's `controller`, relative to the file.
+    let controller = match (&args.controller, &plan.spec.study.controller) {
+        (Some(c), _) => {
+            super::check_executable("--controller", c)?;
+            Some(c.clone())
+        }
+        (None, Some(c)) => {
+            let path = target.parent().unwrap_or(Path::new(".")).join(c);
+            super::check_executable(&format!("{}: study.controller", target.display()), &path)?;
+            Some(path)
+        }
+        (None, None) => None,
+    };
+    let cosim = args.cosim || controller.is_some();
     let jobs = match args.jobs {
         // A co-simulation takes two cores, plant and controller.
         None if cosim => (parallel::default_jobs() / 2).max(1),
@@ -129,7 +141,6 @@ pub fn run(args: Args) -> Result<(), Failure> {
         Some(s) => Some(s),
         None => Shard::from_env(|k| std::env::var(k).ok(), args.shards).map_err(Failure::Input)?,
     };
-    let plan = Plan::load(&target)?;
     if let (Some(_), Some(s)) = (plan.spec.optimise, shard) {
         return Err(Failure::Input(format!(
             "--shard {s}: an [optimise] study runs its generations one after the other in one job; give it the \
@@ -157,7 +168,6 @@ pub fn run(args: Args) -> Result<(), Failure> {
         );
     }
     signals::watch_stop();
-    let controller = args.controller.clone();
     let options = study::Options { jobs, shard, force: args.force, reporting, cosim, keep: args.keep, controller };
     let (results, table) = if plan.spec.optimise.is_some() {
         let (results, table, history) = study::optimise(&plan, &out, &options)?;

@@ -52,6 +52,10 @@ pub struct Header {
     /// `KEY=VALUE` overrides applied to every point first (e.g. a shorter `timing.t_end`).
     #[serde(default)]
     pub set: Vec<String>,
+    /// A controller of the user's (binary or script), relative to the study file: every active
+    /// point runs with it as two processes, as with `--controller`, which overrides it.
+    #[serde(default)]
+    pub controller: Option<PathBuf>,
 }
 
 /// `[[base]]`: one base scenario.
