@@ -135,10 +135,10 @@ impl UserModel for PlantFmu {
     /// exitInitializationMode: resolve the scenario, build the rig, publish y_0.
     fn configurate(&mut self, context: &dyn Context<Self>) -> Result<(), Fmi3Error> {
         self.session = None;
-        let source = ScenarioSource::of(&self.scenario, context.resource_path());
         let overrides = self.overrides();
         let start_time = context.time();
         let started = guarded(|| {
+            let source = ScenarioSource::of(&self.scenario, context.resource_path())?;
             let mut session = Session::start(&source, overrides, start_time)?;
             let outputs = session.outputs(0.0);
             Ok((session, outputs))

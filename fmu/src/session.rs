@@ -121,15 +121,27 @@ pub enum ScenarioSource {
 }
 
 impl ScenarioSource {
-    /// Reads the structural parameter; `resources` is the unpacked archive's resources folder.
-    pub fn of(parameter: &str, resources: &Path) -> Self {
+    /// Reads the structural parameter; `resources` is the unpacked archive's resources folder,
+    /// empty when the importer gave no resourcePath (FMI 3.0 allows NULL): then the parameter
+    /// must name the scenario, since a relative `scenario.toml` would be the working
+    /// directory's.
+    pub fn of(parameter: &str, resources: &Path) -> Result<Self, FmuError> {
         let trimmed = parameter.trim();
-        if trimmed.is_empty() {
-            ScenarioSource::File(resources.join(RESOURCE_SCENARIO))
+        if trimmed.is_empty() && resources.as_os_str().is_empty() {
+            Err(FmuError::Invalid {
+                name: "resourcePath",
+                value: "NULL".into(),
+                rule: format!(
+                    "without it resources/{RESOURCE_SCENARIO} cannot be found: give the importer's \
+                     resourcePath, or set the `scenario` parameter to a scenario file or its TOML text"
+                ),
+            })
+        } else if trimmed.is_empty() {
+            Ok(ScenarioSource::File(resources.join(RESOURCE_SCENARIO)))
         } else if !trimmed.contains('\n') && trimmed.ends_with(".toml") {
-            ScenarioSource::File(PathBuf::from(trimmed))
+            Ok(ScenarioSource::File(PathBuf::from(trimmed)))
         } else {
-            ScenarioSource::Text(parameter.to_string())
+            Ok(ScenarioSource::Text(parameter.to_string()))
         }
     }
 
@@ -350,9 +362,14 @@ mod tests {
     #[test]
     fn the_parameter_names_a_resource_a_file_or_is_text() {
         let res = Path::new("/r");
-        assert_eq!(ScenarioSource::of("", res), ScenarioSource::File("/r/scenario.toml".into()));
-        assert_eq!(ScenarioSource::of(" a/b.toml ", res), ScenarioSource::File("a/b.toml".into()));
-        assert_eq!(ScenarioSource::of("mode = \"active\"", res), ScenarioSource::Text("mode = \"active\"".into()));
+        assert_eq!(ScenarioSource::of("", res).unwrap(), ScenarioSource::File("/r/scenario.toml".into()));
+        assert_eq!(ScenarioSource::of(" a/b.toml ", res).unwrap(), ScenarioSource::File("a/b.toml".into()));
+        let text = ScenarioSource::of("mode = \"active\"", res).unwrap();
+        assert_eq!(text, ScenarioSource::Text("mode = \"active\"".into()));
+        // No resourcePath (NULL): the working directory's scenario.toml is not taken for it.
+        let none = ScenarioSource::of("", Path::new("")).unwrap_err().to_string();
+        assert!(none.starts_with("resourcePath = NULL: without it resources/scenario.toml"), "{none}");
+        assert_eq!(ScenarioSource::of("a/b.toml", Path::new("")).unwrap(), ScenarioSource::File("a/b.toml".into()));
     }
 
     /// The active reference with the unbalance from t = 0: its rig, a session of it, the

@@ -239,3 +239,51 @@ def test_fmpy_simulate_fmu_gives_the_run_s_contact_force_and_ends_with_a_short_s
     plant.step(3 * dt, 5.3e-12, (0.0, 0.0))
     assert plant.errors() == [] and plant.outputs() == before
     plant.free()
+
+
+#: Calls the FMU's C API with NULL arguments (argv: the unpacked archive, its token); prints one
+#: line per case. A child process, so that a crash is a failed test, not the end of pytest.
+NULL_CALLS = r"""
+import ctypes, sys
+from pathlib import Path
+unzipped, token = Path(sys.argv[1]), sys.argv[2].encode()
+lib = ctypes.CDLL(str(next((unzipped / "binaries" / "x86_64-linux").glob("*.so"))))
+inst = lib.fmi3InstantiateCoSimulation
+inst.restype = ctypes.c_void_p
+inst.argtypes = [ctypes.c_char_p] * 3 + [ctypes.c_bool] * 4 + [ctypes.c_void_p, ctypes.c_size_t] + [ctypes.c_void_p] * 3
+lib.fmi3EnterInitializationMode.argtypes = [ctypes.c_void_p, ctypes.c_bool, ctypes.c_double, ctypes.c_double, ctypes.c_bool, ctypes.c_double]
+lib.fmi3ExitInitializationMode.argtypes = [ctypes.c_void_p]
+lib.fmi3SetDebugLogging.argtypes = [ctypes.c_void_p, ctypes.c_bool, ctypes.c_size_t, ctypes.c_void_p]
+lib.fmi3FreeInstance.argtypes = [ctypes.c_void_p]
+resources = str(unzipped / "resources").encode()
+def make(name, tok, res):
+    return inst(name, tok, res, False, True, False, False, None, 0, None, None, None)
+print("name", make(None, token, resources))
+print("token", make(b"plant", None, resources))
+for label, res in (("resources", resources), ("no-resources", None)):
+    i = make(b"plant", token, res)
+    print(label, "instance", i is not None)
+    print(label, "logging", lib.fmi3SetDebugLogging(i, True, 0, None))
+    print(label, "enter", lib.fmi3EnterInitializationMode(i, False, 0.0, 0.0, False, 0.0))
+    print(label, "exit", lib.fmi3ExitInitializationMode(i))
+    lib.fmi3FreeInstance(i)
+"""
+
+
+def test_null_arguments_are_refused_or_defaulted_never_a_crash(plant_fmu, tmp_path):
+    """fmi-export 0.3.0 dereferenced a NULL instanceName (a segfault of the master) and a NULL
+    resourcePath, which FMI 3.0 allows (vendor/fmi-export/PATCHED.md). Now a NULL name or
+    token gives no instance; without a resourcePath the instance is made and its
+    initialisation is an Error naming the rule, since resources/scenario.toml cannot be found."""
+    unzipped = extract(str(plant_fmu), unzipdir=str(tmp_path / "unzipped"))
+    token = read_model_description(str(plant_fmu)).guid
+    o = subprocess.run([sys.executable, "-c", NULL_CALLS, unzipped, token], capture_output=True, text=True, timeout=60)
+    assert o.returncode == 0, (o.returncode, o.stdout, o.stderr)
+    lines = dict(line.rsplit(" ", 1) for line in o.stdout.splitlines())
+    assert lines["name"] == "None" and lines["token"] == "None", o.stdout
+    assert "instanceName and instantiationToken must not be NULL" in o.stderr, o.stderr
+    assert lines["resources instance"] == "True" and lines["resources exit"] == "0", o.stdout
+    assert lines["resources logging"] == "0", o.stdout
+    assert lines["no-resources instance"] == "True" and lines["no-resources logging"] == "0", o.stdout
+    assert lines["no-resources exit"] == str(FMI_ERROR), o.stdout
+    assert "resourcePath = NULL: without it resources/scenario.toml cannot be found" in o.stderr, o.stderr
