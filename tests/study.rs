@@ -309,12 +309,41 @@ fn slurm_array_shards_merge_into_the_unsharded_table() {
     assert!(stderr(&o).contains("has recorded 0 of its 3 points; run it to the end first"), "{}", stderr(&o));
     let o = tampered("edited", &|r| r["spec_text"] = format!("# edited\n{}", r["spec_text"].as_str().unwrap()).into());
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("edited/study.json: its study text was edited after the run"), "{}", stderr(&o));
+    // Without the CRC (an earlier rubsim's study.json), the texts of the shards are compared.
+    let o = tampered("edited-old", &|r| {
+        r["spec_text"] = format!("# edited\n{}", r["spec_text"].as_str().unwrap()).into();
+        r.as_object_mut().unwrap().remove("text_crc");
+    });
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("holds another study text"), "{}", stderr(&o));
+    // The same edit made to every shard's text was merged: the CRC kept beside the text tells.
+    let both: Vec<PathBuf> = shards
+        .iter()
+        .map(|shard| {
+            let copy = dir.join(format!("both-{}", shard.file_name().unwrap().to_string_lossy()));
+            std::fs::create_dir_all(&copy).unwrap();
+            let mut r: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(shard.join("study.json")).unwrap()).unwrap();
+            r["spec_text"] = r["spec_text"].as_str().unwrap().replace("\"two-by-two\"", "\"edited\"").into();
+            std::fs::write(copy.join("study.json"), r.to_string()).unwrap();
+            copy
+        })
+        .collect();
+    let both_merged = dir.join("both-merged");
+    let args = ["merge", both[0].to_str().unwrap(), both[1].to_str().unwrap(), "--out", both_merged.to_str().unwrap()];
+    let o = study(&args, &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("its study text was edited after the run"), "{}", stderr(&o));
     let o = tampered("outside", &|r| r["records"][0]["dir"] = "/etc".into());
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("in `/etc` is not shard 0/2's"), "{}", stderr(&o));
     let heatmap = "\n[[figures.heatmap]]\nx = \"nowhere\"\ny = \"unbalance.force\"\nmetric = \"passed\"\n";
-    let o = tampered("spec", &|r| r["spec_text"] = format!("{}{heatmap}", r["spec_text"].as_str().unwrap()).into());
+    // (Without the text's CRC, as an earlier rubsim wrote study.json, so the text itself is judged.)
+    let o = tampered("spec", &|r| {
+        r["spec_text"] = format!("{}{heatmap}", r["spec_text"].as_str().unwrap()).into();
+        r.as_object_mut().unwrap().remove("text_crc");
+    });
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("figures.heatmap[1].x"), "{}", stderr(&o));
 }

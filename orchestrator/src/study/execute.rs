@@ -330,6 +330,7 @@ pub(super) fn run_plan(
         name: plan.spec.study.name.clone(),
         fingerprint: plan.fingerprint.clone(),
         spec_text: plan.text.clone(),
+        text_crc: Some(super::results::text_crc(&plan.text)),
         points: plan.points.len(),
         shard: options.shard,
         timing: Some(timing),

@@ -34,6 +34,11 @@ pub struct StudyResults {
     pub fingerprint: String,
     /// The study file's text.
     pub spec_text: String,
+    /// CRC-32 of `spec_text` as written: a text edited afterwards, in one shard or in all of them
+    /// alike, no longer matches it (the fingerprint cannot be recomputed from the text alone,
+    /// since it covers the scenario files too). None in a study.json of an earlier rubsim.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub text_crc: Option<String>,
     /// Points in the whole study.
     pub points: usize,
     /// The slice this run covered (none: all of it).
@@ -53,7 +58,14 @@ impl StudyResults {
         let path = dir.join("study.json");
         let io = |message: String| StudyError::Io { path: path.display().to_string(), message };
         let text = plant::files::read_regular(&path).map_err(|e| io(e.to_string()))?;
-        serde_json::from_str(&text).map_err(|e| io(format!("not a rubsim study.json: {e}")))
+        let results: Self = serde_json::from_str(&text).map_err(|e| io(format!("not a rubsim study.json: {e}")))?;
+        match &results.text_crc {
+            Some(crc) if *crc != text_crc(&results.spec_text) => Err(io(format!(
+                "its study text was edited after the run (CRC-32 {} where it was written with {crc})",
+                text_crc(&results.spec_text)
+            ))),
+            _ => Ok(results),
+        }
     }
 
     /// The study file of these results, checked as a loaded one is (its structure, criteria,
@@ -103,6 +115,11 @@ fn check_records(dir: &Path, r: &StudyResults) -> Result<(), StudyError> {
         )));
     }
     Ok(())
+}
+
+/// The CRC-32 of a study text, as `study.json` keeps it (`text_crc`).
+pub fn text_crc(text: &str) -> String {
+    format!("{:08x}", crc32fast::hash(text.as_bytes()))
 }
 
 /// Joins the shards' results into the study's: refuses shards of different studies or study
@@ -167,6 +184,7 @@ pub fn merge(dirs: &[PathBuf]) -> Result<StudyResults, StudyError> {
         name: first.name.clone(),
         fingerprint: first.fingerprint.clone(),
         spec_text: first.spec_text.clone(),
+        text_crc: Some(text_crc(&first.spec_text)),
         points: first.points,
         shard: None,
         timing: None,
