@@ -131,6 +131,11 @@ fn flag_cases(dir: &Path, run: &Path, out: &str) -> Vec<Case> {
     let mut cases = Vec::new();
     let not_executable = file(dir, "not-executable.sh", b"#!/bin/sh\nexit 0\n");
     let a_file = file(dir, "a-file", b"x");
+    let no_interpreter = file(dir, "no-interpreter.py", b"#!/nonexistent/python3\nprint()\n");
+    let no_env_interpreter = file(dir, "no-env-interpreter.py", b"#!/usr/bin/env -S rubsim-no-such-python -u\n");
+    for script in [&no_interpreter, &no_env_interpreter] {
+        std::fs::set_permissions(script, std::os::unix::fs::PermissionsExt::from_mode(0o755)).unwrap();
+    }
     let controller = bin("rubsim-controller").display().to_string();
     for (name, extra, needle) in [
         ("peer timeout too long", vec!["--peer-timeout", "1e300"], "--peer-timeout"),
@@ -139,6 +144,8 @@ fn flag_cases(dir: &Path, run: &Path, out: &str) -> Vec<Case> {
         ("unknown wait mode", vec!["--wait", "sometimes"], "--wait"),
         ("missing controller", vec!["--controller", "/nonexistent/controller"], "/nonexistent/controller"),
         ("controller not executable", vec!["--controller", &not_executable], "not executable"),
+        ("controller's interpreter missing", vec!["--controller", &no_interpreter], "/nonexistent/python3"),
+        ("controller's env interpreter missing", vec!["--controller", &no_env_interpreter], "rubsim-no-such-python"),
     ] {
         let mut args = vec!["run", ACTIVE, "--out", &out];
         args.extend(extra);

@@ -150,8 +150,39 @@ pub fn check_executable(flag: &str, path: &Path) -> Result<(), Failure> {
         Ok(m) if m.permissions().mode() & 0o111 == 0 => {
             Err(Failure::Input(format!("{flag} {}: not executable (chmod +x it)", path.display())))
         }
-        Ok(_) => Ok(()),
+        Ok(_) => interpreter(path).map_err(|e| Failure::Input(format!("{flag} {}: {e}", path.display()))),
     }
+}
+
+/// A script's `#!` interpreter must be there: an absolute path that is an executable file, or
+/// for `/usr/bin/env [-S] NAME`, a NAME found on PATH. Otherwise exec fails with "No such file"
+/// naming the script, not what is missing.
+fn interpreter(script: &Path) -> Result<(), String> {
+    use std::io::Read;
+    let mut head = [0u8; 256];
+    let n = plant::files::open_regular(script).and_then(|mut f| f.read(&mut head)).map_err(|e| e.to_string())?;
+    let Some(line) = head[..n].strip_prefix(b"#!") else { return Ok(()) };
+    let line = String::from_utf8_lossy(line.split(|&b| b == b'\n').next().unwrap_or_default()).into_owned();
+    let mut words = line.split_whitespace();
+    let Some(program) = words.next() else { return Err("its #! line names no interpreter".into()) };
+    let runnable = |p: &Path| {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::metadata(p).is_ok_and(|m| m.is_file() && m.permissions().mode() & 0o111 != 0)
+    };
+    if !runnable(Path::new(program)) {
+        return Err(format!("its #! interpreter {program} is missing or not executable"));
+    }
+    if Path::new(program).file_name().is_some_and(|n| n == "env") {
+        // The first word that is neither an option of env's nor NAME=VALUE: what env runs.
+        let Some(name) = words.find(|w| !w.starts_with('-') && !w.contains('=')) else { return Ok(()) };
+        let path = std::env::var_os("PATH").unwrap_or_default();
+        if !name.contains('/') && !std::env::split_paths(&path).any(|dir| runnable(&dir.join(name))) {
+            return Err(format!(
+                "its #! line runs `{name}` through env, and no {name} is on PATH (activate its venv?)"
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// A file the user gave as a sync log: it must be one, of this protocol version (bad input, exit 2,
