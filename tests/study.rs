@@ -247,6 +247,17 @@ fn slurm_array_shards_merge_into_the_unsharded_table() {
     args.extend(["--out", merged.to_str().unwrap()]);
     ok(&study(&args, &[]));
     assert_eq!(std::fs::read(merged.join("study.csv")).unwrap(), std::fs::read(whole.join("study.csv")).unwrap());
+    // --best of a shard blamed an absent --pareto (its default front had no numbers there):
+    // a shard is no study to rank, so it is refused naming the merge.
+    let o = study(&[shards[0].to_str().unwrap(), "--best"], &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("is shard 0/2 of study two-by-two, 3 of its 6 points; merge the shards first"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!stderr(&o).contains("--pareto"), "{}", stderr(&o));
+    ok(&study(&[merged.to_str().unwrap(), "--best"], &[]));
     // One shard alone, or a shard of another study, is refused.
     let o = study(&["merge", shards[0].to_str().unwrap(), "--out", dir.join("half").to_str().unwrap()], &[]);
     assert_eq!(o.status.code(), Some(2));

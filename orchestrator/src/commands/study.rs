@@ -103,6 +103,17 @@ pub fn run(args: Args) -> Result<(), Failure> {
             )));
         }
         let results = StudyResults::read(&target)?;
+        // A shard's designs lack the other shards' points: a ranking of them would be noise.
+        if let Some(s) = results.shard.filter(|s| s.count > 1) {
+            return Err(Failure::Input(format!(
+                "--best {}: is shard {s} of study {}, {} of its {} points; merge the shards first \
+                 (`rubsim study merge SHARD… --out DIR`) and give --best DIR",
+                target.display(),
+                results.name,
+                results.records.len(),
+                results.points
+            )));
+        }
         let table = Table::build(&results.spec()?, &results.records)?;
         return Ok(print_best(&table, args.top, pareto.as_ref())?);
     }

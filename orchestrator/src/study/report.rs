@@ -12,20 +12,31 @@ fn show(x: Option<f64>) -> String {
 /// front of two metrics.
 pub fn print_best(table: &Table, top: usize, pareto: Option<&(String, String)>) -> Result<(), StudyError> {
     let spec = &table.spec;
-    let (a, b) = match pareto {
-        Some((a, b)) => (a.clone(), b.clone()),
-        None if spec.objectives.len() >= 2 => (spec.objectives[0].metric.clone(), spec.objectives[1].metric.clone()),
-        None => (String::new(), String::new()),
+    let numbered = |m: &str| {
+        let (goal, over) = table.sense(m);
+        (0..table.designs.len()).any(|d| table.aggregate(d, m, over, goal).is_some())
     };
-    for m in [&a, &b].into_iter().filter(|m| !m.is_empty()) {
-        if !table.designs.iter().enumerate().any(|(d, _)| {
-            let (goal, over) = table.sense(m);
-            table.aggregate(d, m, over, goal).is_some()
-        }) {
-            return Err(StudyError::invalid("--pareto".into(), format!("{m:?}"), "is no number of this study's table"));
+    // A front asked for must exist; the default one (the first two objectives) is left out
+    // where the table has no number for them (a shard's part of the conditions, failed runs).
+    let mut unnumbered = None;
+    let front = match pareto {
+        Some((a, b)) => {
+            if let Some(m) = [a, b].into_iter().find(|m| !numbered(m)) {
+                return Err(StudyError::invalid(
+                    "--pareto".into(),
+                    format!("{m:?}"),
+                    "is no number of this study's table",
+                ));
+            }
+            Some((a.clone(), b.clone()))
         }
-    }
-    let front = (!a.is_empty()).then_some((a, b));
+        None if spec.objectives.len() >= 2 => {
+            let (a, b) = (spec.objectives[0].metric.clone(), spec.objectives[1].metric.clone());
+            unnumbered = [&a, &b].into_iter().find(|m| !numbered(m)).cloned();
+            unnumbered.is_none().then_some((a, b))
+        }
+        None => None,
+    };
     let objectives: Vec<String> = spec
         .objectives
         .iter()
@@ -84,6 +95,9 @@ pub fn print_best(table: &Table, top: usize, pareto: Option<&(String, String)>) 
             };
             println!("  {} | {margin}", line(d));
         }
+    }
+    if let Some(m) = unnumbered {
+        println!("no Pareto front: no design has a number for {m} over every condition");
     }
     let Some((a, b)) = front else { return Ok(()) };
     println!("Pareto front of {a} and {b}:");
