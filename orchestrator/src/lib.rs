@@ -2,6 +2,7 @@
 //! run on: a run in this process or as two processes, the one study engine with the maps and
 //! searches made on it, comparisons, replay, the figures and the FMU archive.
 
+pub mod calibrate;
 pub mod commands;
 pub mod compare;
 pub mod cosim;

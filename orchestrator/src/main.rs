@@ -43,6 +43,9 @@ enum Command {
     Log(commands::log::Args),
     /// Export the plant as an FMI 3.0 Co-Simulation FMU for another tool's master (docs/fmu.md).
     Fmu(commands::fmu::Args),
+    /// Fit scenario keys to a measured run (docs/calibration.md), with their uncertainties and
+    /// a calibrated scenario; or, with --synthesize, make a measured file from a recorded run.
+    Calibrate(commands::calibrate::Args),
     /// Validate a scenario without running it.
     Check(commands::check::Args),
     /// Damped natural frequencies with whirl direction, aux node free and pinned.
@@ -83,6 +86,7 @@ fn main() -> ExitCode {
         Command::Replay(args) => commands::replay::run(args),
         Command::Log(args) => commands::log::run(args),
         Command::Fmu(args) => commands::fmu::run(args),
+        Command::Calibrate(args) => commands::calibrate::run(args),
         Command::Check(args) => commands::check::run(args),
         Command::Modes(args) => commands::modes::run(args),
         Command::ProtocolLayouts => commands::protocol_layouts::run(),

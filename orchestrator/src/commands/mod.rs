@@ -2,6 +2,7 @@
 //! command line and calls one of them; what they share is here: the scenario arguments, the
 //! number of jobs, and the checks of an executable and of a sync log given as input.
 
+pub mod calibrate;
 pub mod check;
 pub mod compare;
 pub mod fmu;

@@ -94,11 +94,9 @@ impl Cma {
         }
     }
 
-    /// A standard normal number (Box–Muller, one of each pair).
+    /// A standard normal number.
     fn normal(&mut self) -> f64 {
-        let u = 1.0 - self.rng.uniform();
-        let v = self.rng.uniform();
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+        self.rng.normal()
     }
 
     /// The next generation's λ candidates, each inside the unit cube.

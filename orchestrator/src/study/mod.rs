@@ -3,7 +3,7 @@
 //! run, run in a bounded pool (or one shard of it), kept in its own run directory, and gathered
 //! into one table, the designs ranked and their Pareto front.
 
-mod cma;
+pub(crate) mod cma;
 mod error;
 pub mod execute;
 mod figures;
@@ -25,6 +25,7 @@ pub use figures::write_figures;
 pub use optimise::{optimise, Generation};
 pub use outcome::{Cell, Outcome, Status};
 pub use plan::{describe, Plan};
+pub(crate) use points::SplitMix64;
 pub use points::{expand, literal, Point};
 pub use progress::Reporting;
 pub use report::print_best;
