@@ -116,13 +116,16 @@ fn a_passive_rub_recovers_its_hidden_values_and_resumes_to_them() {
     assert!(stderr(&o).contains("holds another calibration"), "{}", stderr(&o));
 }
 
-/// The active ring's run: the same keys come back within 3 σ.
+/// The active ring's run, its first half sample by sample and its second by the statistics
+/// block (synchronous components, F_k's mean and RMS): the same keys come back within 3 σ.
 #[test]
 fn an_active_rub_recovers_its_hidden_values() {
     let dir = temp_dir("calibrate", "active");
     let measured = synthetic(&dir, ACTIVE, &["contact.mu=0.35", "damping.ratio=0.008", "unbalance.force=35.0"], "8");
     let out = dir.join("fit");
-    ok(&calibrate(ACTIVE, &measured, &out, &[]));
+    ok(&calibrate(ACTIVE, &measured, &out, &["--window", "0..0.2", "--steady", "0.2..0.4"]));
+    // 2000 samples × 4 positions, then 4 components × 2 orbits and F_k's mean and RMS.
+    assert_eq!(report(&out)["residuals"], 8014);
     recovered(
         &report(&out),
         &[("contact.mu", 0.35), ("damping.ratio", 0.008), ("unbalance.force", 35.0), ("sensor.delay", 1e-4)],
@@ -143,6 +146,32 @@ fn friction_without_contact_is_reported_unidentifiable() {
     assert!(mu["why"].as_str().unwrap().contains("does not depend on it"), "{mu}");
     assert!(said.contains("contact.mu") && said.contains("not identifiable"), "{said}");
     recovered(&r, &[("damping.ratio", 0.02), ("unbalance.force", 2.0), ("sensor.delay", 1e-4)], 3.0);
+}
+
+/// A run's own timeseries.csv is a measured file as it is; rows off the ΔtC grid (offset by
+/// 0.3 ΔtC, every other one dropped) are resampled and it is said so.
+#[test]
+fn a_runs_own_records_and_offset_rows_are_taken() {
+    let dir = temp_dir("calibrate", "as-is");
+    synthetic(&dir, PASSIVE, &["unbalance.force=25.0"], "3");
+    let records = dir.join("truth/timeseries.csv");
+    let quick = ["--generations", "2", "--searches", "1", "--polish", "1", "--window", "0.001..0.1"];
+    let out = dir.join("as-is");
+    ok(&calibrate(PASSIVE, &records, &out, &quick));
+    assert!(report(&out)["resampling"].as_str().unwrap().contains("taken as they are"));
+    let text = std::fs::read_to_string(&records).unwrap();
+    let mut lines = text.lines();
+    let mut offset = format!("{}\n", lines.next().unwrap());
+    for line in lines.step_by(2) {
+        let (t, rest) = line.split_once(',').unwrap();
+        offset.push_str(&format!("{},{rest}\n", t.parse::<f64>().unwrap() + 0.3e-4));
+    }
+    let shifted = dir.join("offset.csv");
+    std::fs::write(&shifted, offset).unwrap();
+    let out = dir.join("offset");
+    ok(&calibrate(PASSIVE, &shifted, &out, &quick));
+    let note = report(&out)["resampling"].as_str().unwrap().to_string();
+    assert!(note.contains("off the ΔtC grid: resampled linearly"), "{note}");
 }
 
 /// Every class of bad measured file, and bad fits and windows, exit 2 naming what is wrong.

@@ -72,7 +72,8 @@ fn crc_of(path: &Path) -> Result<String, Failure> {
     Ok(format!("{:08x}", crc32fast::hash(bytes.as_bytes())))
 }
 
-/// A window [t0, t1] on the grid of `measured`, inside it and within the scenario's run.
+/// A window [t0, t1] on the grid of `measured`, inside it (to one ΔtC at its end) and within the
+/// scenario's run.
 fn grid_window(
     flag: &str,
     (t0, t1): (f64, f64),
@@ -83,8 +84,12 @@ fn grid_window(
 ) -> Result<(u64, u64), Failure> {
     let (first, end) = (measured.first, measured.first + measured.len() as u64);
     let a = ((t0 / dt) - 1e-9).ceil().max(0.0) as u64;
-    let b = ((t1 / dt) + 1e-9).floor() as u64 + 1;
-    let span = format!("{} … {} s", first as f64 * dt, (end - 1) as f64 * dt);
+    // A window that ends less than one period past the last row (`0..0.4` of a run whose last
+    // row is at 0.3999 s) ends there.
+    let last = (end - 1) as f64 * dt;
+    let b = if t1 >= last && t1 < last + dt * (1.0 + 1e-9) { end } else { ((t1 / dt) + 1e-9).floor() as u64 + 1 };
+    let round = |t: f64| (t * 1e9).round() / 1e9;
+    let span = format!("{} … {} s", round(first as f64 * dt), round((end - 1) as f64 * dt));
     if !(t0.is_finite() && t1.is_finite() && t0 < t1) {
         return Err(Failure::Input(format!("{flag} {t0}..{t1}: must be T0..T1 with finite T0 < T1")));
     }
