@@ -1,7 +1,10 @@
 //! End-to-end tests of `rubsim study` on a shortened scenario: a 2×2 study's table against its
-//! runs' summaries, a killed study resumed without redoing a finished point, Slurm array shards
-//! merged into the unsharded table byte for byte, and bad input refused before any run.
+//! runs' summaries, a killed study resumed without redoing a finished point, and bad input
+//! refused before any run. The shards and their merge are in tests/study_merge.rs.
 
+#[path = "study_support.rs"]
+#[allow(dead_code)]
+mod study_support;
 #[path = "support.rs"]
 #[allow(dead_code)]
 mod support;
@@ -10,107 +13,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use study_support::{ok, spawn_study, study, summary_number, write_study};
 use support::{rubsim, stderr, temp_dir, watchdog};
-
-/// Rubsim's scenarios, absolute.
-fn scenario(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios").join(name).display().to_string()
-}
-
-/// A 2×2 study of the paper's law (F_u × f_perm) with the stiff ring at each F_u as the baseline:
-/// 2 + 4 points of 1.3 s each; `extra` is appended to the file.
-fn write_study(dir: &Path, extra: &str) -> PathBuf {
-    let text = format!(
-        r#"[study]
-name = "two-by-two"
-set = ["timing.t_end=1.3", "metrics.steady_window=0.2"]
-
-[[base]]
-label = "stiff ring"
-scenario = "{passive}"
-
-[[base]]
-label = "paper's law"
-scenario = "{active}"
-
-[[vary]]
-key = "unbalance.force"
-values = [20.0, 30.0]
-condition = true
-
-[[vary]]
-key = "controller.f_perm"
-values = [8.0, 12.0]
-bases = ["paper's law"]
-
-[[criterion]]
-name = "paper"
-kind = "paper"
-against = "stiff ring"
-
-[[criterion]]
-name = "travel"
-kind = "bound"
-metric = "ring.ring_peak_axis_m"
-max = 1e-3
-
-[[objective]]
-metric = "contact.peak_force_n"
-goal = "min"
-
-[[objective]]
-metric = "deflection.shaft_steady_max_m.value"
-goal = "min"
-
-[[figures.heatmap]]
-x = "unbalance.force"
-y = "controller.f_perm"
-metric = "contact.peak_force_n"
-{extra}"#,
-        passive = scenario("passive-500rpm.toml"),
-        active = scenario("active-500rpm.toml"),
-    );
-    let path = dir.join("study.toml");
-    std::fs::write(&path, text).unwrap();
-    path
-}
-
-/// `rubsim study` with `args` and environment `env`, under a watchdog.
-fn study(args: &[&str], env: &[(&str, &str)]) -> std::process::Output {
-    let mut command = Command::new(env!("CARGO_BIN_EXE_rubsim"));
-    command.arg("study").args(args).stdout(Stdio::piped()).stderr(Stdio::piped());
-    for (k, v) in env {
-        command.env(k, v);
-    }
-    for k in ["SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_COUNT", "SLURM_ARRAY_TASK_MIN", "JOB_COMPLETION_INDEX"] {
-        if !env.iter().any(|(e, _)| *e == k) {
-            command.env_remove(k);
-        }
-    }
-    watchdog(command.spawn().unwrap(), Duration::from_secs(120))
-}
-
-/// `rubsim study ARGS` started in the background, its output piped (for [`watchdog`]).
-fn spawn_study(args: &[&str]) -> std::process::Child {
-    Command::new(env!("CARGO_BIN_EXE_rubsim"))
-        .arg("study")
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
-}
-
-fn ok(o: &std::process::Output) {
-    assert!(o.status.success(), "exit {:?}: {}", o.status.code(), stderr(o));
-}
-
-/// The value of `key` in a summary.json, as written.
-fn summary_number(dir: &Path, key: &[&str]) -> f64 {
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    key.iter().fold(&v, |v, k| &v[*k]).as_f64().unwrap()
-}
 
 #[test]
 fn a_two_by_two_study_gives_its_table() {
@@ -223,140 +127,6 @@ fn a_killed_study_resumes_without_redoing_a_finished_point() {
         "{}",
         stderr(&again)
     );
-}
-
-#[test]
-fn slurm_array_shards_merge_into_the_unsharded_table() {
-    let dir = temp_dir("study", "shards");
-    let spec = write_study(&dir, "");
-    let whole = dir.join("whole");
-    ok(&study(&[spec.to_str().unwrap(), "--out", whole.to_str().unwrap(), "--quiet"], &[]));
-    // A job array `--array=1-2`: task ids 1 and 2, minimum 1.
-    let mut shards = Vec::new();
-    for id in ["1", "2"] {
-        let shard = dir.join(format!("shard-{id}"));
-        let env = [("SLURM_ARRAY_TASK_ID", id), ("SLURM_ARRAY_TASK_COUNT", "2"), ("SLURM_ARRAY_TASK_MIN", "1")];
-        ok(&study(&[spec.to_str().unwrap(), "--out", shard.to_str().unwrap(), "--quiet"], &env));
-        let csv = std::fs::read_to_string(shard.join("study.csv")).unwrap();
-        assert_eq!(csv.lines().count(), 1 + 3, "each shard runs half the points: {csv}");
-        shards.push(shard);
-    }
-    let merged = dir.join("merged");
-    let mut args: Vec<&str> = vec!["merge"];
-    args.extend(shards.iter().map(|s| s.to_str().unwrap()));
-    args.extend(["--out", merged.to_str().unwrap()]);
-    ok(&study(&args, &[]));
-    assert_eq!(std::fs::read(merged.join("study.csv")).unwrap(), std::fs::read(whole.join("study.csv")).unwrap());
-    // --best of a shard blamed an absent --pareto (its default front had no numbers there):
-    // a shard is no study to rank, so it is refused naming the merge.
-    let o = study(&[shards[0].to_str().unwrap(), "--best"], &[]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("is shard 0/2 of study two-by-two, 3 of its 6 points; merge the shards first"),
-        "{}",
-        stderr(&o)
-    );
-    assert!(!stderr(&o).contains("--pareto"), "{}", stderr(&o));
-    ok(&study(&[merged.to_str().unwrap(), "--best"], &[]));
-    // One shard alone, or a shard of another study, is refused.
-    let o = study(&["merge", shards[0].to_str().unwrap(), "--out", dir.join("half").to_str().unwrap()], &[]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("shard 1/2 is missing"), "{}", stderr(&o));
-    let other_dir = dir.join("other");
-    std::fs::create_dir_all(&other_dir).unwrap();
-    let other = write_study(&other_dir, "# another study\n");
-    let foreign = dir.join("foreign");
-    let env = [("JOB_COMPLETION_INDEX", "1")];
-    ok(&study(&[other.to_str().unwrap(), "--out", foreign.to_str().unwrap(), "--shards", "2", "--quiet"], &env));
-    let o = study(
-        &[
-            "merge",
-            shards[0].to_str().unwrap(),
-            foreign.to_str().unwrap(),
-            "--out",
-            dir.join("mixed").to_str().unwrap(),
-        ],
-        &[],
-    );
-    assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("is of another study"), "{}", stderr(&o));
-    // A study.json is input: a shard index beyond its count, or a study text whose heat map
-    // names no varied key, is refused naming it (both panicked before).
-    let tampered = |name: &str, edit: &dyn Fn(&mut serde_json::Value)| {
-        // The first shard's study.json, edited; the merge takes the study's text from it.
-        let copy = dir.join(name);
-        std::fs::create_dir_all(&copy).unwrap();
-        let mut results: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(shards[0].join("study.json")).unwrap()).unwrap();
-        edit(&mut results);
-        std::fs::write(copy.join("study.json"), results.to_string()).unwrap();
-        let merged = dir.join(format!("{name}-merged"));
-        study(&["merge", copy.to_str().unwrap(), shards[1].to_str().unwrap(), "--out", merged.to_str().unwrap()], &[])
-    };
-    let o = tampered("index", &|r| r["shard"]["index"] = 5.into());
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("shard 5/2: the index must be below the count"), "{}", stderr(&o));
-    // Issue 31, item 10: the merge's output is never one of its shards (with --force it deleted
-    // that shard's runs).
-    let o = study(
-        &[
-            "merge",
-            shards[0].to_str().unwrap(),
-            shards[1].to_str().unwrap(),
-            "--out",
-            shards[0].to_str().unwrap(),
-            "--force",
-        ],
-        &[],
-    );
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("is an input of this command"), "{}", stderr(&o));
-    assert!(shards[0].join("points").is_dir(), "the shard's runs were deleted");
-    // Issue 31, item 6: a shard without its records, with an edited study text, or with a
-    // record outside its points/ was merged (exit 0, "12 of 24 points"; the edit unseen; `/etc`
-    // kept).
-    let o = tampered("empty", &|r| r["records"] = serde_json::json!([]));
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("has recorded 0 of its 3 points; run it to the end first"), "{}", stderr(&o));
-    let o = tampered("edited", &|r| r["spec_text"] = format!("# edited\n{}", r["spec_text"].as_str().unwrap()).into());
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("edited/study.json: its study text was edited after the run"), "{}", stderr(&o));
-    // Without the CRC (an earlier rubsim's study.json), the texts of the shards are compared.
-    let o = tampered("edited-old", &|r| {
-        r["spec_text"] = format!("# edited\n{}", r["spec_text"].as_str().unwrap()).into();
-        r.as_object_mut().unwrap().remove("text_crc");
-    });
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("holds another study text"), "{}", stderr(&o));
-    // The same edit made to every shard's text was merged: the CRC kept beside the text tells.
-    let both: Vec<PathBuf> = shards
-        .iter()
-        .map(|shard| {
-            let copy = dir.join(format!("both-{}", shard.file_name().unwrap().to_string_lossy()));
-            std::fs::create_dir_all(&copy).unwrap();
-            let mut r: serde_json::Value =
-                serde_json::from_str(&std::fs::read_to_string(shard.join("study.json")).unwrap()).unwrap();
-            r["spec_text"] = r["spec_text"].as_str().unwrap().replace("\"two-by-two\"", "\"edited\"").into();
-            std::fs::write(copy.join("study.json"), r.to_string()).unwrap();
-            copy
-        })
-        .collect();
-    let both_merged = dir.join("both-merged");
-    let args = ["merge", both[0].to_str().unwrap(), both[1].to_str().unwrap(), "--out", both_merged.to_str().unwrap()];
-    let o = study(&args, &[]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("its study text was edited after the run"), "{}", stderr(&o));
-    let o = tampered("outside", &|r| r["records"][0]["dir"] = "/etc".into());
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("in `/etc` is not shard 0/2's"), "{}", stderr(&o));
-    let heatmap = "\n[[figures.heatmap]]\nx = \"nowhere\"\ny = \"unbalance.force\"\nmetric = \"passed\"\n";
-    // (Without the text's CRC, as an earlier rubsim wrote study.json, so the text itself is judged.)
-    let o = tampered("spec", &|r| {
-        r["spec_text"] = format!("{}{heatmap}", r["spec_text"].as_str().unwrap()).into();
-        r.as_object_mut().unwrap().remove("text_crc");
-    });
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("figures.heatmap[1].x"), "{}", stderr(&o));
 }
 
 #[test]
