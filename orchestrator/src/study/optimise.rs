@@ -18,54 +18,6 @@ use super::table::Table;
 use super::{Plan, StudyError};
 use crate::figures::{Chart, Series, Style};
 
-/// Checks `[optimise]` and its entries (each rule names its key).
-pub(super) fn check(spec: &Spec) -> Result<(), StudyError> {
-    let Some(o) = &spec.optimise else { return Ok(()) };
-    if o.generations == 0 {
-        return Err(StudyError::invalid("optimise.generations".into(), 0, "must be ≥ 1"));
-    }
-    if let Some(p) = o.population.filter(|&p| p < 2) {
-        return Err(StudyError::invalid("optimise.population".into(), p, "must be ≥ 2"));
-    }
-    let designs = o.generations.checked_mul(o.population.unwrap_or(2));
-    if designs.is_none_or(|d| d > super::points::MAX_POINTS) {
-        return Err(StudyError::invalid(
-            "optimise.generations".into(),
-            o.generations,
-            &format!("generations × population must be ≤ {}", super::points::MAX_POINTS),
-        ));
-    }
-    if !(o.sigma.is_finite() && o.sigma > 0.0) {
-        return Err(StudyError::invalid("optimise.sigma".into(), o.sigma, "must be > 0"));
-    }
-    let entries = spec.optimised();
-    let Some(&first) = entries.first() else {
-        return Err(StudyError::invalid(
-            "optimise".into(),
-            "[optimise]",
-            "needs at least one [[vary]] `range` without a `count` to search",
-        ));
-    };
-    for &v in &entries {
-        if spec.vary[v].condition {
-            return Err(StudyError::invalid(
-                format!("vary[{v}].condition"),
-                true,
-                "an optimised entry is a design parameter",
-            ));
-        }
-    }
-    let bases: Vec<usize> = (0..spec.bases.len()).filter(|&b| spec.applies(first, b)).collect();
-    if bases.len() != 1 {
-        return Err(StudyError::invalid(
-            format!("vary[{first}].bases"),
-            bases.len(),
-            "the optimised entries apply to exactly one base",
-        ));
-    }
-    Ok(())
-}
-
 /// A value of an entry's range as a fraction of it, in its spacing (the optimiser's unit cube).
 fn fraction(range: [f64; 2], spacing: Spacing, x: f64) -> f64 {
     let [low, high] = range;
