@@ -20,7 +20,17 @@ pub enum LoadError {
 /// checks its own sections, the controller crate its parameters, so a bad key of either is
 /// refused when the file is loaded, whatever the command.
 pub fn load(path: &std::path::Path, overrides: &[String]) -> Result<Scenario, LoadError> {
-    let s = Scenario::load(path, overrides)?;
+    checked(Scenario::load(path, overrides)?)
+}
+
+/// [`load`] of a scenario file's text read before (a calibration reads its file once, so that
+/// an edit during its runs cannot reach them); `origin` names it in errors.
+pub fn load_text(text: &str, origin: &str, overrides: &[String]) -> Result<Scenario, LoadError> {
+    checked(Scenario::from_file_text(text, origin, overrides)?)
+}
+
+/// The checks of the `[controller]` section that the plant's validation does not make.
+fn checked(s: Scenario) -> Result<Scenario, LoadError> {
     let invalid = |key: &str, value: String, rule: &str| {
         LoadError::Scenario(ScenarioError::Invalid { key: key.into(), value, rule: rule.into() })
     };

@@ -113,7 +113,8 @@ impl Discrepancy {
                 None => delayed(sim, column(Channel::Encoder), k, dt, 0.0),
             };
             for pair in self.noise.chunks(2) {
-                let [(cx, sigma), (cy, _)] = [pair[0], pair[1]];
+                let [(cx, sigma_x), (cy, sigma_y)] = [pair[0], pair[1]];
+                let sigma = ((sigma_x * sigma_x + sigma_y * sigma_y) / 2.0).sqrt();
                 let (mx, my) = (self.measured.channel(cx).unwrap(), self.measured.channel(cy).unwrap());
                 // z = x + i y against e^{∓iφ}: the forward and backward synchronous components.
                 let mut c = [0.0f64; 8];

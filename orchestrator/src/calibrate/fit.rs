@@ -72,8 +72,15 @@ impl<'a> Evaluator<'a> {
     pub fn new(model: &'a Model, discrepancy: &'a Discrepancy, path: &std::path::Path) -> std::io::Result<Self> {
         let mut kept = BTreeMap::new();
         if path.is_file() {
-            for line in plant::files::read_text(path)?.lines() {
-                let bits: Option<Vec<u64>> = line.split(',').map(|w| u64::from_str_radix(w, 16).ok()).collect();
+            // Whole lines only, n + 1 fields of 16 hex digits: a line cut by a crash is dropped.
+            let n = model.fits.len();
+            for line in plant::files::read_text(path)?.split_inclusive('\n') {
+                let Some(line) = line.strip_suffix('\n') else { continue };
+                let fields: Vec<&str> = line.split(',').collect();
+                if fields.len() != n + 1 || fields.iter().any(|f| f.len() != 16) {
+                    continue;
+                }
+                let bits: Option<Vec<u64>> = fields.iter().map(|w| u64::from_str_radix(w, 16).ok()).collect();
                 if let Some((chi, u)) = bits.as_ref().and_then(|b| b.split_last()) {
                     kept.insert(u.to_vec(), *chi);
                 }
@@ -97,7 +104,10 @@ impl<'a> Evaluator<'a> {
         let key = |u: &[f64]| u.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
         let missing: Vec<Vec<f64>> = candidates.iter().filter(|u| !self.kept.contains_key(&key(u))).cloned().collect();
         let this = &*self;
-        let values = crate::parallel::map(jobs, &missing, |u| this.residuals(u).map_or(f64::INFINITY, |r| chi2(&r)));
+        // A failed run, or a non-finite χ², ranks last.
+        let values = crate::parallel::map(jobs, &missing, |u| {
+            this.residuals(u).map(|r| chi2(&r)).filter(|c| c.is_finite()).unwrap_or(f64::INFINITY)
+        });
         for (u, chi) in missing.iter().zip(&values) {
             let mut line: Vec<String> = key(u).iter().map(|b| format!("{b:016x}")).collect();
             line.push(format!("{:016x}", chi.to_bits()));

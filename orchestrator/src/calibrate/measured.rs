@@ -216,6 +216,15 @@ impl Measured {
                 }
             };
             let t = number(time)?;
+            if t < 0.0 {
+                return Err(MeasuredError::Value {
+                    file: file.into(),
+                    line: row,
+                    column: "t_s".into(),
+                    value: cells[time].into(),
+                    rule: "must be ≥ 0: the run's clock starts at 0 (shift the file's times)".into(),
+                });
+            }
             if let Some(&last) = measured.t.last() {
                 if t <= last {
                     return Err(MeasuredError::Value {
@@ -237,6 +246,20 @@ impl Measured {
                 file: file.into(),
                 rule: "a measured run needs at least two rows".into(),
             });
+        }
+        // An encoder that wraps (to [0, 2π) or (−π, π]) is unwrapped, so that interpolation and
+        // the synchronous components see φ = ∫Ω dt as the model writes it.
+        if let Some((_, phi)) = measured.channels.iter_mut().find(|(c, _)| *c == Channel::Encoder) {
+            let mut turns = 0.0;
+            for i in 1..phi.len() {
+                let step = phi[i] + turns - phi[i - 1];
+                if step < -std::f64::consts::PI {
+                    turns += std::f64::consts::TAU;
+                } else if step > std::f64::consts::PI {
+                    turns -= std::f64::consts::TAU;
+                }
+                phi[i] += turns;
+            }
         }
         Ok(measured)
     }
@@ -312,6 +335,20 @@ mod tests {
         assert!(refused("t_s,rotor_x_m,rotor_y_m\n0,0,0\n").contains("at least two rows"));
         assert!(refused("").contains("the file is empty"));
         assert!(refused("t_s,rotor_x_m,rotor_y_m\n0,0\n").contains("line 2"));
+        let early = refused("t_s,rotor_x_m,rotor_y_m\n-0.01,0,0\n0,0,0\n");
+        assert!(early.contains("line 2, column `t_s` = \"-0.01\": must be ≥ 0"), "{early}");
+    }
+
+    /// A wrapped encoder is unwrapped: φ keeps growing through 2π.
+    #[test]
+    fn a_wrapped_encoder_is_unwrapped() {
+        let rows: String = (0..100)
+            .map(|k| format!("{},0,0,{}\n", k as f64 * 1e-4, (k as f64 * 0.5).rem_euclid(std::f64::consts::TAU)))
+            .collect();
+        let m = Measured::parse("m.csv", &format!("t_s,rotor_x_m,rotor_y_m,encoder_angle_rad\n{rows}")).unwrap();
+        for (k, phi) in m.channel(Channel::Encoder).unwrap().iter().enumerate() {
+            assert!((phi - k as f64 * 0.5).abs() < 1e-12, "{k}: {phi}");
+        }
     }
 
     /// Rows on the grid are taken bit for bit; offset, non-uniform rows are interpolated, which

@@ -72,7 +72,7 @@ fn crc_of(path: &Path) -> Result<String, Failure> {
     Ok(format!("{:08x}", crc32fast::hash(bytes.as_bytes())))
 }
 
-/// A window [t0, t1] on the grid of `measured`, inside it (to one ΔtC at its end) and within the
+/// A window [t0, t1] on the grid of `measured`, inside it (to one ΔtC past its end) and within the
 /// scenario's run.
 fn grid_window(
     flag: &str,
@@ -82,30 +82,31 @@ fn grid_window(
     periods: u64,
     file: &str,
 ) -> Result<(u64, u64), Failure> {
-    let (first, end) = (measured.first, measured.first + measured.len() as u64);
-    let a = ((t0 / dt) - 1e-9).ceil().max(0.0) as u64;
-    // A window that ends less than one period past the last row (`0..0.4` of a run whose last
-    // row is at 0.3999 s) ends there.
-    let last = (end - 1) as f64 * dt;
-    let b = if t1 >= last && t1 < last + dt * (1.0 + 1e-9) { end } else { ((t1 / dt) + 1e-9).floor() as u64 + 1 };
-    let round = |t: f64| (t * 1e9).round() / 1e9;
-    let span = format!("{} … {} s", round(first as f64 * dt), round((end - 1) as f64 * dt));
     if !(t0.is_finite() && t1.is_finite() && t0 < t1) {
         return Err(Failure::Input(format!("{flag} {t0}..{t1}: must be T0..T1 with finite T0 < T1")));
     }
-    if a < first || b > end {
+    let (first, end) = (measured.first, measured.first + measured.len() as u64);
+    let last = (end - 1) as f64 * dt;
+    let round = |t: f64| (t * 1e9).round() / 1e9;
+    let span = format!("{} … {} s", round(first as f64 * dt), round(last));
+    // In seconds first, so that no window's end can overflow an index; a window that ends at
+    // most one period past the last row (`0..0.4` of a run whose last row is at 0.3999 s) ends
+    // there.
+    if t0 < (first as f64 - 1e-9) * dt || t1 > last + dt * (1.0 + 1e-9) {
         return Err(Failure::Input(format!("--measured {file}: too short for {flag} {t0}..{t1}: it spans {span}")));
     }
+    let a = ((t0 / dt) - 1e-9).ceil().max(0.0) as u64;
+    let b = if t1 >= last { end } else { ((t1 / dt) + 1e-9).floor() as u64 + 1 };
     if b > periods {
         return Err(Failure::Input(format!(
             "{flag} {t0}..{t1}: ends after the scenario's run ({} s): raise timing.t_end",
             periods as f64 * dt
         )));
     }
-    if b - a < MIN_WINDOW_SAMPLES {
+    if b.saturating_sub(a) < MIN_WINDOW_SAMPLES {
         return Err(Failure::Input(format!(
             "{flag} {t0}..{t1}: holds {} samples of ΔtC = {dt} s, fewer than {MIN_WINDOW_SAMPLES}",
-            b - a
+            b.saturating_sub(a)
         )));
     }
     Ok((a, b))
@@ -139,7 +140,7 @@ pub fn calibrate(c: &Calibration, out: &Path, force: bool) -> Result<output::Rep
     let noise: Vec<(Channel, f64)> = Channel::ALL
         .iter()
         .filter(|ch| ch.is_position())
-        .filter_map(|&ch| resampled.channel(ch).map(|x| (ch, c.noise.unwrap_or_else(|| estimate_noise(x)))))
+        .filter_map(|&ch| measured.channel(ch).map(|x| (ch, c.noise.unwrap_or_else(|| estimate_noise(x)))))
         .collect();
     let discrepancy = Discrepancy { measured: resampled, dt_controller: dt, windows, steady, noise };
     let identity = Identity {
@@ -187,20 +188,19 @@ pub fn calibrate(c: &Calibration, out: &Path, force: bool) -> Result<output::Rep
 }
 
 /// Claims `out` for this calibration: resumed if it holds the same identity, refused if it
-/// holds another or anything else (unless `force`, which empties it).
+/// holds another or anything else; `force` empties it first, whatever it holds.
 fn claim(out: &Path, identity: &Identity, force: bool) -> Result<std::fs::File, Failure> {
     let lock = crate::rundir::lock(out).map_err(Failure::input)?;
     let path = out.join("identity.json");
     let held = plant::files::read_regular(&path).ok().and_then(|t| serde_json::from_str::<Identity>(&t).ok());
     let entries = crate::rundir::entries(out).map_err(|e| Failure::Input(format!("--out {}: {e}", out.display())))?;
     match held {
-        Some(h) if h == *identity => return Ok(lock),
-        _ if entries.is_empty() => {}
-        _ if force => {
+        _ if force || entries.is_empty() => {
             for entry in &entries {
                 crate::rundir::remove(entry).map_err(|e| Failure::Input(format!("--out {}: {e}", entry.display())))?;
             }
         }
+        Some(h) if h == *identity => return Ok(lock),
         Some(_) => {
             return Err(Failure::Input(format!(
                 "--out {}: holds another calibration (other inputs); give --force to replace it",

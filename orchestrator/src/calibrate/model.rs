@@ -42,8 +42,12 @@ impl Fit {
         let (low, high) = range.split_once("..").ok_or_else(|| invalid(rule))?;
         let number = |s: &str| s.trim().parse::<f64>().ok().filter(|v| v.is_finite());
         let (Some(low), Some(high)) = (number(low), number(high)) else { return Err(invalid(rule)) };
-        if key.trim().is_empty() || low >= high {
+        let key = key.trim();
+        if key.is_empty() || low >= high {
             return Err(invalid(rule));
+        }
+        if key.starts_with("timing.") {
+            return Err(invalid("the time grid (timing.*) is the measured run's and the model's, not a fitted key"));
         }
         let log = match scale {
             Some("log") if low > 0.0 => true,
@@ -55,7 +59,7 @@ impl Fit {
         if key == DELAY_KEY && low < 0.0 {
             return Err(invalid("a sensor delay must be ≥ 0 s"));
         }
-        Ok(Self { key: key.trim().into(), low, high, log })
+        Ok(Self { key: key.into(), low, high, log })
     }
 
     /// The value at coordinate `u` ∈ [0, 1] of the range.
@@ -106,6 +110,8 @@ pub struct Model {
     pub fits: Vec<Fit>,
     /// ΔtC of the scenario [s].
     pub dt_controller: f64,
+    /// The scenario file's text, read once.
+    text: String,
     decompositions: Decompositions,
 }
 
@@ -118,7 +124,9 @@ impl Model {
                 return Err(format!("--fit {}: the key is fitted twice", f.key));
             }
         }
-        let model = Self { scenario, overrides, fits, dt_controller: 0.0, decompositions: Decompositions::default() };
+        let text = plant::files::read_text(&scenario).map_err(|e| format!("{}: {e}", scenario.display()))?;
+        let model =
+            Self { scenario, overrides, fits, dt_controller: 0.0, text, decompositions: Decompositions::default() };
         let s = model.scenario_at(&vec![0.5; model.fits.len()]).map_err(|e| e.to_string())?;
         for (i, f) in model.fits.iter().enumerate() {
             for end in [0.0, 1.0] {
@@ -146,7 +154,7 @@ impl Model {
 
     /// The scenario at coordinates `u`, loaded and checked.
     pub fn scenario_at(&self, u: &[f64]) -> Result<Scenario, crate::setup::LoadError> {
-        crate::setup::load(&self.scenario, &self.overrides_at(u))
+        crate::setup::load_text(&self.text, &self.scenario.display().to_string(), &self.overrides_at(u))
     }
 
     /// The sensor delay at `u` [s] (0 unless fitted).
@@ -200,5 +208,7 @@ mod tests {
         assert!(Fit::parse("contact.mu=0.1").unwrap_err().contains("KEY=LO..HI"));
         assert!(Fit::parse("contact.mu=0.1..inf").is_err());
         assert!(Fit::parse("sensor.delay=-1e-4..1e-4").unwrap_err().contains("≥ 0"));
+        assert!(Fit::parse(" sensor.delay=-1e-4..1e-4").unwrap_err().contains("≥ 0"));
+        assert!(Fit::parse("timing.t_end=1..2").unwrap_err().contains("timing.*"));
     }
 }

@@ -161,7 +161,7 @@ pub fn write(
         convergence.push_str(&format!("{},{},{:?},{:?}\n", g.search, g.generation, g.best_chi2, g.sigma));
     }
     plant::files::write_file(&out.join("convergence.csv"), convergence.as_bytes()).map_err(run_error)?;
-    let s = model.scenario_at(&optimum.u)?;
+    let s = model.scenario_at(&optimum.u).map_err(run_error)?;
     let mut text = format!(
         "# Calibrated by `rubsim calibrate` from {} to the measured run {}; calibration.json has the\n# uncertainties.\n",
         report.scenario, report.measured
@@ -172,7 +172,7 @@ pub fn write(
         let place = if f.key == DELAY_KEY { " (of the sensors, not of the scenario)" } else { "" };
         text.push_str(&format!("# {} = {:?} {sigma}{note}{place}\n", f.key, f.value));
     }
-    text.push_str(&crate::setup::resolved(&s).map_err(Failure::input)?.to_toml());
+    text.push_str(&crate::setup::resolved(&s).map_err(run_error)?.to_toml());
     plant::files::write_file(&out.join("calibrated.toml"), text.as_bytes()).map_err(run_error)?;
     let sim = model.simulate(&optimum.u, inputs.discrepancy.periods_needed()).map_err(run_error)?;
     figures(out, inputs, &sim, model.delay_at(&optimum.u)).map_err(run_error)?;

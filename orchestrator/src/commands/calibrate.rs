@@ -90,13 +90,16 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let fits = args.fits.iter().map(|f| Fit::parse(f)).collect::<Result<Vec<_>, _>>().map_err(Failure::Input)?;
     let mut search = Search::defaults(fits.len());
     search.generations = args.generations;
+    if !(1..=8).contains(&args.searches) {
+        return Err(Failure::Input(format!("--searches {}: must be 1 … 8", args.searches)));
+    }
     search.searches = args.searches;
     search.seed = args.seed;
     search.polish = args.polish;
     search.jobs = super::jobs(args.jobs)?;
     if let Some(p) = args.population {
-        if p < 2 {
-            return Err(Failure::Input(format!("--population {p}: must be ≥ 2")));
+        if !(2..=10_000).contains(&p) {
+            return Err(Failure::Input(format!("--population {p}: must be 2 … 10000")));
         }
         search.population = p;
     }
