@@ -44,7 +44,7 @@ pub fn estimate_noise(x: &[f64]) -> f64 {
 
 /// The simulated channel at time t − delay, linearly between its samples (before t = 0: the
 /// first sample, the rig at rest).
-fn delayed(sim: &Simulated, column: usize, k: u64, dt: f64, delay: f64) -> f64 {
+pub(super) fn delayed(sim: &Simulated, column: usize, k: u64, dt: f64, delay: f64) -> f64 {
     let tau = (k as f64 * dt - delay) / dt;
     if tau <= 0.0 {
         return sim.samples[0][column];
@@ -59,7 +59,7 @@ fn delayed(sim: &Simulated, column: usize, k: u64, dt: f64, delay: f64) -> f64 {
 }
 
 /// The simulated sample's column of a channel.
-fn column(channel: Channel) -> usize {
+pub(super) fn column(channel: Channel) -> usize {
     match channel {
         Channel::RotorX => 0,
         Channel::RotorY => 1,

@@ -114,6 +114,8 @@ pub enum MeasuredError {
 /// The measured run as read: its times and every channel it holds, in rows.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Measured {
+    /// CRC-32 of the file's text, for a calibration's identity.
+    pub crc: String,
     /// Sample times [s], strictly increasing.
     pub t: Vec<f64>,
     /// (channel, its samples) for each channel the file holds, in [`Channel::ALL`] order.
@@ -187,7 +189,11 @@ impl Measured {
         let time = index("t_s").expect("required");
         let used: Vec<(Channel, usize)> =
             Channel::ALL.iter().filter_map(|&c| index(c.column()).map(|i| (c, i))).collect();
-        let mut measured = Measured { t: Vec::new(), channels: used.iter().map(|&(c, _)| (c, Vec::new())).collect() };
+        let mut measured = Measured {
+            crc: format!("{:08x}", crc32fast::hash(text.as_bytes())),
+            t: Vec::new(),
+            channels: used.iter().map(|&(c, _)| (c, Vec::new())).collect(),
+        };
         for (n, line) in lines {
             let row = n + 1;
             let cells: Vec<&str> = line.split(',').map(str::trim).collect();

@@ -67,11 +67,6 @@ struct Identity {
 /// Smallest number of samples of a window.
 const MIN_WINDOW_SAMPLES: u64 = 10;
 
-fn crc_of(path: &Path) -> Result<String, Failure> {
-    let bytes = plant::files::read_regular(path).map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
-    Ok(format!("{:08x}", crc32fast::hash(bytes.as_bytes())))
-}
-
 /// A window [t0, t1] on the grid of `measured`, inside it (to one ΔtC past its end) and within the
 /// scenario's run.
 fn grid_window(
@@ -146,10 +141,10 @@ pub fn calibrate(c: &Calibration, out: &Path, force: bool) -> Result<output::Rep
     let identity = Identity {
         version: env!("CARGO_PKG_VERSION").into(),
         scenario: c.scenario.display().to_string(),
-        scenario_crc: crc_of(&c.scenario)?,
+        scenario_crc: model.scenario_crc(),
         overrides: c.overrides.clone(),
         measured: file.clone(),
-        measured_crc: crc_of(&c.measured)?,
+        measured_crc: measured.crc.clone(),
         fits: c
             .fits
             .iter()

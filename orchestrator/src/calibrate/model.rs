@@ -157,6 +157,11 @@ impl Model {
         crate::setup::load_text(&self.text, &self.scenario.display().to_string(), &self.overrides_at(u))
     }
 
+    /// CRC-32 of the scenario file's text, as read for every run.
+    pub fn scenario_crc(&self) -> String {
+        format!("{:08x}", crc32fast::hash(self.text.as_bytes()))
+    }
+
     /// The sensor delay at `u` [s] (0 unless fitted).
     pub fn delay_at(&self, u: &[f64]) -> f64 {
         self.fits.iter().zip(u).find(|(f, _)| f.key == DELAY_KEY).map_or(0.0, |(f, &u)| f.value(u))

@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use super::discrepancy::Discrepancy;
+use super::discrepancy::{column, delayed, Discrepancy};
 use super::fit::Optimum;
 use super::measured::Channel;
 use super::model::{Model, Simulated, DELAY_KEY};
@@ -190,20 +190,16 @@ fn figures(out: &Path, inputs: &Inputs, sim: &Simulated, delay: f64) -> std::io:
     let d = inputs.discrepancy;
     let dt = d.dt_controller;
     let first = d.measured.first;
-    let at = |k: u64, column: usize| {
-        let tau = (k as f64 * dt - delay) / dt;
-        let i = (tau.max(0.0).floor() as usize).min(sim.samples.len() - 1);
-        let j = (i + 1).min(sim.samples.len() - 1);
-        let f = (tau - i as f64).clamp(0.0, 1.0);
-        sim.samples[i][column] + f * (sim.samples[j][column] - sim.samples[i][column])
-    };
+    // The model's channel as the discrepancy compares it: at t_k − delay.
+    let at = |k: u64, channel: Channel| delayed(sim, column(channel), k, dt, delay);
     let ks: Vec<u64> = d.windows.iter().flat_map(|&(a, b)| a..b).collect();
     let mx = d.measured.channel(Channel::RotorX).expect("required");
     let my = d.measured.channel(Channel::RotorY).expect("required");
     let mm = 1e3;
     let measured_orbit: Vec<(f64, f64)> =
         ks.iter().map(|&k| (mx[(k - first) as usize] * mm, my[(k - first) as usize] * mm)).collect();
-    let simulated_orbit: Vec<(f64, f64)> = ks.iter().map(|&k| (at(k, 0) * mm, at(k, 1) * mm)).collect();
+    let simulated_orbit: Vec<(f64, f64)> =
+        ks.iter().map(|&k| (at(k, Channel::RotorX) * mm, at(k, Channel::RotorY) * mm)).collect();
     Chart {
         title: "rotor orbit at the auxiliary bearing, measured and calibrated model".into(),
         x_label: "x [mm]",
@@ -215,8 +211,11 @@ fn figures(out: &Path, inputs: &Inputs, sim: &Simulated, delay: f64) -> std::io:
         equal_axes: true,
     }
     .write(&out.join("overlay-orbit.svg"))?;
-    let mut force =
-        vec![Series::line("calibrated model", "#d62728", ks.iter().map(|&k| (k as f64 * dt, at(k, 5))).collect())];
+    let mut force = vec![Series::line(
+        "calibrated model",
+        "#d62728",
+        ks.iter().map(|&k| (k as f64 * dt, at(k, Channel::ContactForce))).collect(),
+    )];
     if let Some(f) = d.measured.channel(Channel::ContactForce) {
         force.insert(
             0,
@@ -255,7 +254,7 @@ fn figures(out: &Path, inputs: &Inputs, sim: &Simulated, delay: f64) -> std::io:
         y_label: "|X(f)| [mm]",
         series: vec![
             Series::line("measured", "#999999", spectrum(&|k| mx[(k - first) as usize])),
-            Series::line("calibrated model", "#d62728", spectrum(&|k| at(k, 0))).styled(Style::Dashed),
+            Series::line("calibrated model", "#d62728", spectrum(&|k| at(k, Channel::RotorX))).styled(Style::Dashed),
         ],
         equal_axes: false,
     }

@@ -16,25 +16,17 @@ const COLUMNS: [&str; 7] =
 /// position has noise of standard deviation `noise` [m] added, drawn from `seed`.
 pub fn synthesize(run_dir: &Path, noise: f64, delay: f64, seed: u64) -> Result<String, String> {
     let path = run_dir.join("timeseries.csv");
-    let text = plant::files::read_text(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().ok_or_else(|| format!("{}: empty", path.display()))?.split(',').collect();
-    let index: Vec<usize> = COLUMNS
-        .iter()
-        .map(|c| header.iter().position(|h| h == c).ok_or_else(|| format!("{}: no column {c}", path.display())))
-        .collect::<Result<_, _>>()?;
-    let mut rows: Vec<[f64; 7]> = Vec::new();
-    for (n, line) in lines.enumerate() {
-        let cells: Vec<&str> = line.split(',').collect();
-        let mut row = [0.0; 7];
-        for (slot, &i) in row.iter_mut().zip(&index) {
-            *slot = cells
-                .get(i)
-                .and_then(|c| c.parse().ok())
-                .ok_or_else(|| format!("{}: line {}: not a number in column {}", path.display(), n + 2, header[i]))?;
-        }
-        rows.push(row);
-    }
+    let rows: Vec<[f64; 7]> = plant::record::timeseries_rows(&path)
+        .and_then(|rows| {
+            rows.map(|r| {
+                r.map(|x| {
+                    let f = x.frame;
+                    [f.t, f.rotor_x, f.rotor_y, f.ring_x, f.ring_y, f.encoder_angle, x.contact_force]
+                })
+            })
+            .collect()
+        })
+        .map_err(|e| format!("{}: {e}", path.display()))?;
     if rows.len() < 2 {
         return Err(format!("{}: fewer than two rows", path.display()));
     }
