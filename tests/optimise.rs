@@ -2,6 +2,9 @@
 //! grid search's best soft mount in fewer runs, and a study killed with SIGKILL resumes to the
 //! same result, byte for byte.
 
+#[path = "study_support.rs"]
+#[allow(dead_code)]
+mod study_support;
 #[path = "support.rs"]
 #[allow(dead_code)]
 mod support;
@@ -10,11 +13,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use support::{stderr, temp_dir, watchdog};
-
-fn scenario(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios").join(name).display().to_string()
-}
+use study_support::{scenario, study_within};
+use support::{stderr, temp_dir};
 
 /// The soft mount over k ∈ [1e4, 1e6] N/m and c ∈ [200, 50000] N s/m (both log) at F_u = 10 and
 /// 30 N, 2 s runs, ranked by the mean steady largest deflection: a valley along c ≈ 3000 N s/m,
@@ -65,15 +65,9 @@ goal = "min"
     path
 }
 
+/// `rubsim study ARGS`, under a watchdog of 300 s (the grid study runs 162 points).
 fn rubsim_study(args: &[&str]) -> std::process::Output {
-    let child = Command::new(env!("CARGO_BIN_EXE_rubsim"))
-        .arg("study")
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    watchdog(child, Duration::from_secs(300))
+    study_within(args, &[], Duration::from_secs(300))
 }
 
 /// The best design's objective, from the ranking `rubsim study` prints.

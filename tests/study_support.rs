@@ -70,8 +70,13 @@ metric = "contact.peak_force_n"
     path
 }
 
-/// `rubsim study` with `args` and environment `env`, under a watchdog.
+/// `rubsim study` with `args` and environment `env`, under a watchdog of 120 s.
 pub fn study(args: &[&str], env: &[(&str, &str)]) -> std::process::Output {
+    study_within(args, env, Duration::from_secs(120))
+}
+
+/// [`study`] under a watchdog of `limit`, for a long study.
+pub fn study_within(args: &[&str], env: &[(&str, &str)], limit: Duration) -> std::process::Output {
     let mut command = Command::new(env!("CARGO_BIN_EXE_rubsim"));
     command.arg("study").args(args).stdout(Stdio::piped()).stderr(Stdio::piped());
     for (k, v) in env {
@@ -82,7 +87,7 @@ pub fn study(args: &[&str], env: &[(&str, &str)]) -> std::process::Output {
             command.env_remove(k);
         }
     }
-    watchdog(command.spawn().unwrap(), Duration::from_secs(120))
+    watchdog(command.spawn().unwrap(), limit)
 }
 
 /// `rubsim study ARGS` started in the background, its output piped (for [`watchdog`]).
